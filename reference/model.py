@@ -1,0 +1,697 @@
+"""The transition function of help-supporting ALLIANCE (spec/model.md).
+
+One tick is one transition. ``step(scenario, state, choice)`` is the whole semantics: the
+environment's ``choice`` (faults, search outcomes, message deliveries and losses) is applied,
+then every live robot updates deterministically from its own state and the messages it received
+(equation (1) and the handshake automaton), then the world moves the boxes and the robots sense
+the outcome. ``choices`` lists every choice the environment has in a state, in a fixed order;
+``successors`` pairs each with its next state. The simulator, the explorer and the oracle all
+drive these three functions; nothing else in the project knows a rule of the model.
+
+States are nested NamedTuples of ints: immutable, hashable, comparable, and cheap to copy.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import NamedTuple
+
+from reference.scenario import FAULT, HEAVY, Params, Scenario
+
+# --- messages: Asama's seven procedures (spec/handshake.md section 1) -------------------------
+READY, DECLARE, REQUEST, ACCEPT, PREPARED, START, DONE = range(7)
+MESSAGE_KINDS = ("ready", "declare", "request", "accept", "prepared", "start", "done")
+NONE = -1
+"""The empty value of a robot-valued field (no partner, no requester, nobody heard)."""
+
+
+class Message(NamedTuple):
+    """A broadcast. ``a`` and ``b`` depend on ``kind`` (spec/handshake.md section 1):
+
+    ready(sender); declare(sender, box, a=requester helped or NONE);
+    request(sender, box, a=request type, b=partner or NONE); accept(sender, box, a=requester);
+    prepared(sender, box, a=requester); start(sender, box, a=helper); done(sender, box).
+    """
+
+    kind: int
+    sender: int
+    box: int = NONE
+    a: int = NONE
+    b: int = NONE
+
+
+class Copy(NamedTuple):
+    """One receiver's copy of a broadcast, in flight for ``age`` ticks past the earliest."""
+
+    receiver: int
+    msg: Message
+    age: int
+
+
+# --- robot state (spec/model.md section 2) ----------------------------------------------------
+IDLE = -1
+(
+    P_IDLE,
+    P_SEARCH,
+    P_TRY,
+    P_PUSH,
+    P_WAIT,
+    P_PAIRED,
+    P_JOINT,
+    P_H_SEARCH,
+    P_H_READY,
+    P_H_JOINT,
+) = range(10)
+PHASES = (
+    "idle",
+    "search",
+    "try",
+    "push",
+    "wait",
+    "paired",
+    "joint",
+    "help-search",
+    "help-ready",
+    "help-joint",
+)
+SOLO_PHASES = (P_SEARCH, P_TRY, P_PUSH)
+REQUESTER_PHASES = (P_WAIT, P_PAIRED, P_JOINT)
+SEARCH_PHASES = (P_SEARCH, P_H_SEARCH)
+
+
+class RobotState(NamedTuple):
+    """What robot i is doing and what it has heard.
+
+    Slots index behaviours: slot j < m is push(j), robot i's own task on box j (Parker's
+    m_ij); slot m + j*n + k is help(j, k), helping robot k with box j (equation (1)'s m_ijk).
+    ``by``, ``age`` and ``tenure`` are per slot; the ``req_*`` and ``reset_age`` fields are per
+    help pair (j, k), index j*n + k. Every age saturates at the largest value a rule compares
+    it with, so the state space stays finite (spec/model.md section 2.3).
+    """
+
+    behaviour: int  # active slot, or IDLE
+    phase: int
+    elapsed: int  # ticks spent searching in the current search phase
+    active_age: int  # ticks since activation, saturating at lambda + 1
+    send_age: int  # ticks since the last periodic broadcast, saturating at its period
+    partner: int  # a requester's chosen helper, or NONE
+    partner_age: int  # ticks since the partner was heard, saturating at tau
+    rtype: int  # the type of the robot's own help request
+    m: tuple[int, ...]  # motivation per slot
+    done: tuple[int, ...]  # per box: 1 once the robot knows the box is at the wall
+    by: tuple[int, ...]  # per slot: lowest-id other robot heard on that task, or NONE
+    age: tuple[int, ...]  # per slot: ticks since ``by`` was heard, saturating at tau
+    tenure: tuple[int, ...]  # per slot: ticks since ``by``'s episode began, saturating at phi
+    req_age: tuple[int, ...]  # per pair: ticks since request(j) of k was heard
+    req_partner: tuple[int, ...]  # per pair: the partner named by k's latest request
+    req_type: tuple[int, ...]  # per pair: the type of k's latest request
+    reset_age: tuple[int, ...]  # per pair: ticks since an acceptance for (j, k) was heard
+
+
+class State(NamedTuple):
+    robots: tuple[RobotState, ...]
+    remaining: tuple[int, ...]  # per box: pushes left to the wall
+    strength: tuple[int, ...]  # per robot: current strength (faults lower it)
+    alive: tuple[int, ...]  # per robot: 0 once crashed
+    fired: tuple[int, ...]  # per fault: 1 once injected
+    channel: tuple[Copy, ...]  # sorted
+    losses_left: int
+    clock: int  # ticks taken, saturating past the last finite fault-window bound
+
+
+class Choice(NamedTuple):
+    """The environment's resolution of one tick (spec/model.md section 4).
+
+    ``faults``: indices of scenario faults injected now; ``found``: robots whose search ends
+    now; ``deliver`` and ``lose``: indices into ``state.channel``. Copies in neither are held.
+    """
+
+    faults: tuple[int, ...] = ()
+    found: tuple[int, ...] = ()
+    deliver: tuple[int, ...] = ()
+    lose: tuple[int, ...] = ()
+
+
+class Options(NamedTuple):
+    """What the environment may do in a state, item by item; ``choices`` is their product.
+
+    ``faults``: (fault, forced); ``found``: (robot, forced); ``copies``: (index, can_hold,
+    can_lose). A forced fault or search must happen; a copy that cannot be held must be
+    delivered or lost.
+    """
+
+    faults: tuple[tuple[int, bool], ...]
+    found: tuple[tuple[int, bool], ...]
+    copies: tuple[tuple[int, bool, bool], ...]
+    losses_left: int
+
+
+class Factors(NamedTuple):
+    """The factors of equation (1) for one slot at one tick (spec/motivation.md section 3)."""
+
+    slot: int
+    previous: int
+    impatience: int
+    sensory_feedback: int
+    activity_suppression: int
+    impatience_reset: int
+    help_request: int
+    acquiescence: int
+    motivation: int
+
+
+# --- small helpers ------------------------------------------------------------------------------
+def help_slot(scenario: Scenario, box: int, requester: int) -> int:
+    return scenario.m + box * scenario.n + requester
+
+
+def slot_task(scenario: Scenario, slot: int) -> tuple[int, int]:
+    """(box, requester) of a slot; requester is NONE for push slots."""
+    if slot < scenario.m:
+        return slot, NONE
+    box, requester = divmod(slot - scenario.m, scenario.n)
+    return box, requester
+
+
+def slot_name(scenario: Scenario, slot: int) -> str:
+    if slot == IDLE:
+        return "idle"
+    box, requester = slot_task(scenario, slot)
+    if requester == NONE:
+        return f"push {scenario.boxes[box].name}"
+    return f"help {scenario.boxes[box].name} of {scenario.robots[requester].name}"
+
+
+def search_window(scenario: Scenario, robot: int, box: int) -> tuple[int, int]:
+    """Ticks a search takes, scaled by speed (spec/world.md section 3)."""
+    lo, hi = scenario.boxes[box].search
+    speed = scenario.robots[robot].speed
+    return max(1, -(-lo // speed)), max(1, -(-hi // speed))
+
+
+def clock_cap(scenario: Scenario) -> int:
+    bounds = [b for f in scenario.faults for b in f.window if b is not None]
+    return max(bounds) + 1 if bounds else 0
+
+
+def _request_cap(p: Params) -> int:
+    return max(p.tau, p.help_interval)
+
+
+# --- initial state ------------------------------------------------------------------------------
+def initial(scenario: Scenario) -> State:
+    """The state at tick 0: every robot idle and ready, every motivation 0 (m(0) = 0)."""
+    n, m = scenario.n, scenario.m
+    slots, pairs = m + m * n, m * n
+    robots = []
+    for r in scenario.robots:
+        p = r.params
+        robots.append(
+            RobotState(
+                behaviour=IDLE,
+                phase=P_IDLE,
+                elapsed=0,
+                active_age=0,
+                send_age=0,
+                partner=NONE,
+                partner_age=p.tau,
+                rtype=HEAVY,
+                m=(0,) * slots,
+                done=(0,) * m,
+                by=(NONE,) * slots,
+                age=(p.tau,) * slots,
+                tenure=(p.phi,) * slots,
+                req_age=(_request_cap(p),) * pairs,
+                req_partner=(NONE,) * pairs,
+                req_type=(HEAVY,) * pairs,
+                reset_age=(p.reset_period,) * pairs,
+            )
+        )
+    return State(
+        robots=tuple(robots),
+        remaining=tuple(b.distance for b in scenario.boxes),
+        strength=tuple(r.strength for r in scenario.robots),
+        alive=(1,) * n,
+        fired=(0,) * len(scenario.faults),
+        channel=(),
+        losses_left=scenario.channel.loss_budget,
+        clock=0,
+    )
+
+
+def is_terminal(state: State) -> bool:
+    """The mission is over: every box is at the wall, or no robot is left (spec/model.md 5)."""
+    return not any(state.remaining) or not any(state.alive)
+
+
+# --- the environment ------------------------------------------------------------------------------
+def options(scenario: Scenario, state: State) -> Options:
+    """Every nondeterministic item of the next tick, in a fixed order (spec/model.md 4)."""
+    if is_terminal(state):
+        return Options((), (), (), 0)
+    tick = state.clock + 1
+    faults = []
+    for f, fault in enumerate(scenario.faults):
+        lo, hi = fault.window
+        if state.fired[f] or not state.alive[fault.robot] or tick < lo:
+            continue
+        if hi is not None and tick > hi:
+            continue
+        faults.append((f, fault.forced))
+    found = []
+    for i, r in enumerate(state.robots):
+        if state.alive[i] and r.phase in SEARCH_PHASES:
+            lo, hi = search_window(scenario, i, slot_task(scenario, r.behaviour)[0])
+            e = r.elapsed + 1
+            if e >= lo:
+                found.append((i, e >= hi))
+    ch = scenario.channel
+    can_lose = state.losses_left > 0
+    copies = []
+    for idx, c in enumerate(state.channel):
+        if c.age >= ch.delay_min:
+            copies.append((idx, c.age < ch.delay_max, can_lose))
+    return Options(tuple(faults), tuple(found), tuple(copies), state.losses_left)
+
+
+def choices(scenario: Scenario, state: State) -> list[Choice]:
+    """All environment choices, in the documented order (spec/model.md section 4.2).
+
+    Items vary like an odometer, the last copy fastest; each fault is first not injected, then
+    injected; each search first ends, then goes on; each copy is first delivered, then held,
+    then lost. Forced items have one option. At most ``losses_left`` copies are lost.
+    """
+    opts = options(scenario, state)
+    if is_terminal(state):
+        return []
+    fault_opts = [((f,),) if forced else ((), (f,)) for f, forced in opts.faults]
+    found_opts = [((i,),) if forced else ((i,), ()) for i, forced in opts.found]
+    copy_opts = []
+    for idx, can_hold, can_lose in opts.copies:
+        o: list[tuple[int, int]] = [(idx, 0)]
+        if can_hold:
+            o.append((idx, 1))
+        if can_lose:
+            o.append((idx, 2))
+        copy_opts.append(o)
+    result = []
+    for fs in itertools.product(*fault_opts):
+        faults = tuple(f for part in fs for f in part)
+        for gs in itertools.product(*found_opts):
+            found = tuple(i for part in gs for i in part)
+            for cs in itertools.product(*copy_opts):
+                lose = tuple(idx for idx, what in cs if what == 2)
+                if len(lose) > opts.losses_left:
+                    continue
+                deliver = tuple(idx for idx, what in cs if what == 0)
+                result.append(Choice(faults, found, deliver, lose))
+    return result
+
+
+def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
+    """``[(choice, step(scenario, state, choice)) for choice in choices(...)]``."""
+    return [(c, step(scenario, state, c)) for c in choices(scenario, state)]
+
+
+# --- one tick ------------------------------------------------------------------------------------
+def step(
+    scenario: Scenario,
+    state: State,
+    choice: Choice,
+    record: list[tuple[int, Factors]] | None = None,
+) -> State:
+    """The state one tick later under ``choice`` (spec/model.md section 3).
+
+    ``record``, when given, receives ``(robot, factors)`` for every slot that is active, whose
+    motivation is or was non-zero, or that is a help slot with sensory feedback 1; it never
+    changes the result.
+    """
+    n = scenario.n
+    alive = list(state.alive)
+    strength = list(state.strength)
+    fired = list(state.fired)
+    robots = list(state.robots)
+    # 1. faults (spec/world.md section 5)
+    for f in choice.faults:
+        fault = scenario.faults[f]
+        fired[f] = 1
+        if fault.kind == "crash":
+            alive[fault.robot] = 0
+            dead = robots[fault.robot]
+            robots[fault.robot] = dead._replace(
+                behaviour=IDLE, phase=P_IDLE, partner=NONE, m=(0,) * len(dead.m)
+            )
+        else:
+            strength[fault.robot] = fault.strength
+    # 2. the channel (spec/world.md section 4)
+    inbox: list[list[Message]] = [[] for _ in range(n)]
+    deliver, lose = set(choice.deliver), set(choice.lose)
+    channel: list[Copy] = []
+    for idx, c in enumerate(state.channel):
+        if not alive[c.receiver]:
+            continue
+        if idx in deliver:
+            inbox[c.receiver].append(c.msg)
+        elif idx not in lose:
+            channel.append(Copy(c.receiver, c.msg, c.age + 1))
+    # 3. every live robot decides (spec/motivation.md, spec/handshake.md)
+    found = set(choice.found)
+    outbox: list[Message] = []
+    for i in range(n):
+        if alive[i]:
+            inbox[i].sort()
+            robots[i] = _decide(
+                scenario, i, robots[i], inbox[i], strength[i], i in found, outbox, record
+            )
+    # 4. the world moves the boxes (spec/world.md section 2)
+    remaining = list(state.remaining)
+    moved = _push(scenario, robots, alive, strength, remaining)
+    # 5. pushers sense the outcome
+    for i in range(n):
+        if alive[i] and robots[i].phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT):
+            robots[i] = _sense(scenario, i, robots[i], moved, remaining, outbox)
+    for msg in outbox:
+        for k in range(n):
+            if k != msg.sender and alive[k]:
+                channel.append(Copy(k, msg, 0))
+    channel.sort()
+    return State(
+        robots=tuple(robots),
+        remaining=tuple(remaining),
+        strength=tuple(strength),
+        alive=tuple(alive),
+        fired=tuple(fired),
+        channel=tuple(channel),
+        losses_left=state.losses_left - len(choice.lose),
+        clock=min(state.clock + 1, clock_cap(scenario)),
+    )
+
+
+def _decide(
+    scenario: Scenario,
+    i: int,
+    r: RobotState,
+    inbox: list[Message],
+    strength: int,
+    found: bool,
+    outbox: list[Message],
+    record: list[tuple[int, Factors]] | None,
+) -> RobotState:
+    """Robot i's update for one tick: hear, evaluate equation (1), select, act."""
+    n, m = scenario.n, scenario.m
+    p = scenario.robots[i].params
+    tau, phi = p.tau, p.phi
+    req_cap = _request_cap(p)
+    behaviour, phase = r.behaviour, r.phase
+    partner = r.partner
+    # 3a. time passes: every age grows, saturating (spec/model.md section 2.3)
+    by = list(r.by)
+    age = [min(a + 1, tau) for a in r.age]
+    tenure = [min(a + 1, phi) for a in r.tenure]
+    req_age = [min(a + 1, req_cap) for a in r.req_age]
+    req_partner = list(r.req_partner)
+    req_type = list(r.req_type)
+    reset_age = [min(a + 1, p.reset_period) for a in r.reset_age]
+    done = list(r.done)
+    active_age = min(r.active_age + 1, p.lam + 1)
+    partner_age = min(r.partner_age + 1, tau)
+    elapsed = r.elapsed + 1 if phase in SEARCH_PHASES else 0
+    new_episode = [False] * len(by)
+    sent: list[Message] = []
+    own_box = slot_task(scenario, behaviour)[0] if behaviour != IDLE else NONE
+
+    def hear(slot: int, x: int) -> None:
+        # Keep the lowest-id robot heard on the task; a new one starts an episode (D7).
+        if age[slot] >= tau or by[slot] == NONE or x < by[slot]:
+            if by[slot] != x or age[slot] >= tau:
+                tenure[slot] = 0
+                new_episode[slot] = True
+            by[slot] = x
+            age[slot] = 0
+        elif by[slot] == x:
+            age[slot] = 0
+
+    def offer(x: int, box: int) -> None:
+        # A helper for my request: the first one heard becomes my partner (D11).
+        nonlocal partner, partner_age, phase
+        if phase not in REQUESTER_PHASES or box != own_box:
+            return
+        if partner == NONE:
+            partner, partner_age, phase = x, 0, P_PAIRED
+            sent.append(Message(REQUEST, i, box, r.rtype, x))
+        elif partner == x:
+            partner_age = 0
+
+    # 3b. hear (spec/handshake.md section 3): inbox is sorted by (kind, sender, ...)
+    for msg in inbox:
+        kind, x, box = msg.kind, msg.sender, msg.box
+        if kind == READY:
+            for s in range(len(by)):
+                if by[s] == x:
+                    by[s], age[s], tenure[s] = NONE, tau, phi
+            for j in range(m):
+                req_age[j * n + x], req_partner[j * n + x] = req_cap, NONE
+            if partner == x and phase in (P_PAIRED, P_JOINT):
+                partner, phase = NONE, P_WAIT
+        elif kind == DECLARE:
+            if msg.a == NONE:
+                hear(box, x)
+            else:
+                hear(help_slot(scenario, box, msg.a), x)
+                if msg.a == i:
+                    offer(x, box)
+        elif kind == REQUEST:
+            hear(box, x)
+            pair = box * n + x
+            req_age[pair], req_type[pair], req_partner[pair] = 0, msg.a, msg.b
+        elif kind == ACCEPT:
+            hear(help_slot(scenario, box, msg.a), x)
+            reset_age[box * n + msg.a] = 0
+            if msg.a == i:
+                offer(x, box)
+        elif kind == PREPARED:
+            hear(help_slot(scenario, box, msg.a), x)
+            if msg.a == i:
+                offer(x, box)
+                if partner == x and phase in (P_PAIRED, P_JOINT) and box == own_box:
+                    sent.append(Message(START, i, box, x))
+                    phase = P_JOINT
+        elif kind == START:
+            hear(box, x)
+            req_partner[box * n + x] = msg.a
+            if msg.a == i and phase == P_H_READY and behaviour == help_slot(scenario, box, x):
+                phase = P_H_JOINT
+        elif kind == DONE:
+            done[box] = 1
+    # 3c. a partner silent for tau is presumed stopped (D12)
+    if phase in (P_PAIRED, P_JOINT) and partner_age >= tau:
+        partner, phase = NONE, P_WAIT
+        sent.append(Message(REQUEST, i, own_box, r.rtype, NONE))
+
+    # 3d. equation (1) for every slot (spec/motivation.md section 3)
+    active_priority = scenario.boxes[own_box].priority if behaviour != IDLE else -1
+    motivation = list(r.m)
+    for s in range(len(motivation)):
+        box, k = slot_task(scenario, s)
+        if k == i:
+            continue  # nobody helps itself
+        active = s == behaviour
+        pair = box * n + k
+        # impatience: slow while another robot is on the task within its allowance (D8)
+        slow = by[s] != NONE and age[s] < tau and tenure[s] < phi
+        impatience = p.delta_slow if slow else p.delta_fast
+        if k != NONE:
+            impatience *= (
+                scenario.boxes[box].criticality
+                * scenario.robots[i].efficiency
+                * p.type_weight[req_type[pair]]
+            )
+        # sensory feedback (D4, D5)
+        if done[box] or strength <= 0:
+            sf = 0
+        elif k == NONE:
+            sf = int(active or not _requested(req_age, box, i, n, tau))
+        else:
+            sf = int(req_age[pair] < tau and req_partner[pair] in (NONE, i))
+        # activity suppression, priority-based (D6)
+        supp = int(behaviour == IDLE or active or scenario.boxes[box].priority > active_priority)
+        # impatience reset: Parker's at a first hearing, help's for reset_period (D9)
+        if active:
+            reset = 1
+        elif k == NONE:
+            reset = int(not new_episode[s])
+        else:
+            reset = int(reset_age[pair] >= p.reset_period)
+        help_request = p.help_value if k != NONE and req_age[pair] < p.help_interval else 0
+        # acquiescence (D10)
+        yields = (
+            active_age > p.psi
+            and by[s] != NONE
+            and by[s] < i
+            and age[s] < tau
+            and (k == NONE or req_partner[pair] != i)
+        )
+        acq = int(not (active and (active_age > p.lam or yields)))
+        value = (r.m[s] + impatience) * sf * supp * reset * (1 + help_request) * acq
+        motivation[s] = min(p.theta, value)
+        if record is not None and (r.m[s] or motivation[s] or active or (k != NONE and sf)):
+            factors = Factors(
+                s, r.m[s], impatience, sf, supp, reset, help_request, acq, motivation[s]
+            )
+            record.append((i, factors))
+
+    # 3e. release and activation (spec/motivation.md section 4)
+    if behaviour != IDLE and motivation[behaviour] == 0:
+        behaviour, phase, partner = IDLE, P_IDLE, NONE
+        sent.append(Message(READY, i))
+    candidates = [s for s in range(len(motivation)) if s != behaviour and motivation[s] >= p.theta]
+    send_age = min(r.send_age + 1, max(p.broadcast_period, p.request_period))
+    if candidates:
+        best = min(candidates, key=lambda s: _activation_key(scenario, i, s))
+        if behaviour != IDLE:
+            motivation[behaviour] = 0
+            sent.append(Message(READY, i))
+        best_priority = scenario.boxes[slot_task(scenario, best)[0]].priority
+        for s in candidates:
+            if s != best and scenario.boxes[slot_task(scenario, s)[0]].priority <= best_priority:
+                motivation[s] = 0
+        behaviour, partner, active_age, send_age, elapsed = best, NONE, 0, 0, 0
+        box, k = slot_task(scenario, best)
+        if k == NONE:
+            phase = P_SEARCH
+            sent.append(Message(DECLARE, i, box, NONE))
+        else:
+            phase = P_H_SEARCH
+            sent.append(Message(ACCEPT, i, box, k))
+    # 3f. the handshake moves on (spec/handshake.md section 2)
+    elif behaviour != IDLE:
+        box, k = slot_task(scenario, behaviour)
+        if found and phase == P_SEARCH:
+            phase = P_TRY
+        elif found and phase == P_H_SEARCH:
+            phase, send_age = P_H_READY, 0
+            sent.append(Message(PREPARED, i, box, k))
+        period = p.request_period if phase in REQUESTER_PHASES else p.broadcast_period
+        periodic = _periodic(i, phase, box, k, r.rtype, partner)
+        if any(msg.kind == periodic.kind for msg in sent):
+            send_age = 0
+        elif send_age >= period:
+            send_age = 0
+            sent.append(periodic)
+    outbox.extend(sent)
+    return RobotState(
+        behaviour=behaviour,
+        phase=phase,
+        elapsed=elapsed if phase in SEARCH_PHASES else 0,
+        active_age=active_age if behaviour != IDLE else 0,
+        send_age=send_age if behaviour != IDLE else 0,
+        partner=partner,
+        partner_age=partner_age if partner != NONE else tau,
+        rtype=r.rtype,
+        m=tuple(motivation),
+        done=tuple(done),
+        by=tuple(by),
+        age=tuple(age),
+        tenure=tuple(tenure),
+        req_age=tuple(req_age),
+        req_partner=tuple(req_partner),
+        req_type=tuple(req_type),
+        reset_age=tuple(reset_age),
+    )
+
+
+def _requested(req_age: list[int], box: int, i: int, n: int, tau: int) -> bool:
+    """Another robot's help request for ``box`` was heard within tau."""
+    return any(req_age[box * n + k] < tau for k in range(n) if k != i)
+
+
+def _activation_key(scenario: Scenario, i: int, slot: int) -> tuple[int, int, int, int]:
+    """Tie-break among behaviours crossing theta in one tick (D3): higher priority first, help
+    before own tasks, then boxes in an order rotated by the robot's index, then requester."""
+    box, k = slot_task(scenario, slot)
+    return (-scenario.boxes[box].priority, int(k == NONE), (box - i) % scenario.m, k)
+
+
+def _periodic(i: int, phase: int, box: int, k: int, rtype: int, partner: int) -> Message:
+    """The message an active robot re-broadcasts every period in each phase (D13)."""
+    if phase in REQUESTER_PHASES:
+        return Message(REQUEST, i, box, rtype, partner)
+    if phase == P_H_READY:
+        return Message(PREPARED, i, box, k)
+    return Message(DECLARE, i, box, k)
+
+
+def _push(
+    scenario: Scenario,
+    robots: list[RobotState],
+    alive: list[int],
+    strength: list[int],
+    remaining: list[int],
+) -> list[bool]:
+    """Move every box that is pushed validly this tick (spec/world.md section 2, D2)."""
+    pushers: list[list[int]] = [[] for _ in scenario.boxes]
+    for i, r in enumerate(robots):
+        if alive[i] and r.phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT):
+            pushers[slot_task(scenario, r.behaviour)[0]].append(i)
+    moved = [False] * scenario.m
+    for j, who in enumerate(pushers):
+        if remaining[j] == 0 or not who:
+            continue
+        weight = scenario.boxes[j].weight
+        if len(who) == 1:
+            (i,) = who
+            ok = robots[i].phase in (P_TRY, P_PUSH) and strength[i] >= weight
+        elif len(who) == 2:
+            a, b = who
+            if robots[b].phase == P_JOINT:
+                a, b = b, a
+            ok = (
+                robots[a].phase == P_JOINT
+                and robots[a].partner == b
+                and robots[b].phase == P_H_JOINT
+                and robots[b].behaviour == help_slot(scenario, j, a)
+                and strength[a] + strength[b] >= weight
+            )
+        else:
+            ok = False
+        if ok:
+            remaining[j] -= 1
+            moved[j] = True
+    return moved
+
+
+def _sense(
+    scenario: Scenario,
+    i: int,
+    r: RobotState,
+    moved: list[bool],
+    remaining: list[int],
+    outbox: list[Message],
+) -> RobotState:
+    """A pusher sees whether its box moved and whether it reached the wall (D1, D14)."""
+    box, k = slot_task(scenario, r.behaviour)
+    if remaining[box] == 0:
+        if k == NONE:
+            outbox.append(Message(DONE, i, box))
+        outbox.append(Message(READY, i))
+        m = list(r.m)
+        m[r.behaviour] = 0
+        done = list(r.done)
+        done[box] = 1
+        return r._replace(
+            behaviour=IDLE,
+            phase=P_IDLE,
+            partner=NONE,
+            partner_age=scenario.robots[i].params.tau,
+            active_age=0,
+            send_age=0,
+            m=tuple(m),
+            done=tuple(done),
+        )
+    if moved[box]:
+        return r._replace(phase=P_PUSH) if r.phase == P_TRY else r
+    if r.phase in (P_TRY, P_PUSH):
+        rtype = HEAVY if r.phase == P_TRY else FAULT
+        outbox.append(Message(REQUEST, i, box, rtype, NONE))
+        return r._replace(phase=P_WAIT, rtype=rtype, send_age=0)
+    return r

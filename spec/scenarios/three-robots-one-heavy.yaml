@@ -1,0 +1,14 @@
+name: three-robots-one-heavy
+description: >
+  The paper's box pushing in small: three robots, two light boxes and one heavy box. The robot
+  that finds the heavy box asks for help; a robot that has finished its light box answers.
+robots:
+  - {id: r0, strength: 2}
+  - {id: r1, strength: 2}
+  - {id: r2, strength: 2}
+boxes:
+  - {id: b0, weight: 2, distance: 3, search: [1, 2]}
+  - {id: b1, weight: 2, distance: 4, search: [1, 2]}
+  - {id: b2, weight: 3, distance: 4, search: [1, 2]}
+simulation:
+  ticks: 300

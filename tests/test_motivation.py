@@ -1,0 +1,180 @@
+"""Hand-computed steps of equation (1), one or more per factor (spec/motivation.md).
+
+Here the numbers are the point: each test sets up what a robot hears, and checks the factors
+and the motivation that spec/motivation.md section 3 says it must compute.
+"""
+
+from __future__ import annotations
+
+from reference.model import (
+    ACCEPT,
+    DECLARE,
+    DONE,
+    IDLE,
+    NONE,
+    P_PUSH,
+    REQUEST,
+    Choice,
+    Copy,
+    Factors,
+    Message,
+    State,
+    help_slot,
+    initial,
+    step,
+)
+from reference.scenario import FAULT, HEAVY, Box, Fault, Params, Scenario
+
+from .conftest import make
+
+
+def hear(
+    sc: Scenario, state: State, receiver: int, *msgs: Message
+) -> tuple[State, dict[int, Factors]]:
+    """One tick in which ``receiver`` is delivered ``msgs``; its recorded factors by slot."""
+    channel = tuple(sorted(Copy(receiver, msg, 0) for msg in msgs))
+    record: list[tuple[int, Factors]] = []
+    after = step(
+        sc, state._replace(channel=channel), Choice(deliver=tuple(range(len(msgs)))), record
+    )
+    return after, {f.slot: f for i, f in record if i == receiver}
+
+
+def test_motivation_starts_at_zero_and_grows_at_delta_fast() -> None:
+    """Sections 3 and 3.1: m(0) = 0; nobody on the task, so impatience = delta_fast."""
+    sc = make()
+    s0 = initial(sc)
+    assert all(m == 0 for r in s0.robots for m in r.m)
+    record: list[tuple[int, Factors]] = []
+    s1 = step(sc, s0, Choice(), record)
+    assert [r.m[0] for r in s1.robots] == [2, 2]
+    f = next(f for i, f in record if i == 0)
+    assert f == Factors(0, 0, 2, 1, 1, 1, 0, 1, 2)
+
+
+def test_help_impatience_multiplies_criticality_efficiency_and_request_type() -> None:
+    """Sections 3.1 and 3.5: 2 (delta_fast) x 2 (criticality) x 3 (efficiency) x 2 (fault
+    weight) = 24; m = (0 + 24) x (1 + help_value 1) = 48."""
+    sc = make(
+        strengths=(2, 2, 2),
+        boxes=(Box("b0", 3, 4, criticality=2),),
+        params=Params(theta=100),
+        efficiency=(1, 3, 1),
+    )
+    _, f = hear(sc, initial(sc), 1, Message(REQUEST, 0, 0, FAULT, NONE))
+    assert f[help_slot(sc, 0, 0)] == Factors(help_slot(sc, 0, 0), 0, 24, 1, 1, 1, 1, 1, 48)
+
+
+def test_acceptance_heard_resets_for_reset_period_and_slows_impatience() -> None:
+    """Section 3.4 (D9) and 3.1 (D8): r1 hears r0's request and r2's acceptance: impatience
+    is delta_slow = 1 (another helper is on the task) and the reset holds m at 0 for
+    reset_period = 6 ticks; at the 7th tick m = (0 + 1) x (1 + 1) = 2."""
+    sc = make(strengths=(2, 2, 2))
+    request = Message(REQUEST, 0, 0, HEAVY, NONE)
+    state, f = hear(sc, initial(sc), 1, request, Message(ACCEPT, 2, 0, 0))
+    slot = help_slot(sc, 0, 0)
+    assert (f[slot].impatience, f[slot].impatience_reset, f[slot].motivation) == (1, 0, 0)
+    for _ in range(5):  # the acceptance is 1..5 ticks old: the reset is still in force
+        state, f = hear(sc, state, 1, request)
+        assert (f[slot].impatience_reset, state.robots[1].m[slot]) == (0, 0)
+    state, f = hear(sc, state, 1, request)  # 6 ticks old: the reset is over
+    assert (f[slot].impatience_reset, f[slot].help_request, f[slot].motivation) == (1, 1, 2)
+
+
+def test_parker_reset_on_first_hearing_then_slow_growth() -> None:
+    """Section 3.4 (Parker's reset, D9) and 3.1: r1's push(b0) is 2 after one tick; hearing
+    r0's declaration for b0 for the first time zeroes it; hearing it again does not, and it
+    grows at delta_slow = 1."""
+    sc = make(boxes=(Box("b0", 2, 4), Box("b1", 2, 4)))
+    s1 = step(sc, initial(sc), Choice())
+    assert s1.robots[1].m[0] == 2
+    declare = Message(DECLARE, 0, 0, NONE)
+    s2, f = hear(sc, s1, 1, declare)
+    assert (f[0].impatience, f[0].impatience_reset, f[0].motivation) == (1, 0, 0)
+    s3, f = hear(sc, s2, 1, declare)
+    assert (f[0].impatience_reset, s3.robots[1].m[0]) == (1, 1)
+
+
+def test_sensory_feedback_is_zero_once_the_box_is_done() -> None:
+    """Section 3.2 (D4): a completion report makes push(b0) inapplicable: m = 0."""
+    sc = make(boxes=(Box("b0", 2, 4), Box("b1", 2, 4)))
+    s1 = step(sc, initial(sc), Choice())
+    _, f = hear(sc, s1, 1, Message(DONE, 0, 0))
+    assert (f[0].sensory_feedback, f[0].motivation) == (0, 0)
+    assert f[1].motivation == 4
+
+
+def _pushing(sc: Scenario, state: State, robot: int, box: int) -> State:
+    """``state`` with ``robot`` active on push(box), pushing alone."""
+    r = state.robots[robot]
+    m = list(r.m)
+    m[box] = sc.robots[robot].params.theta
+    robots = list(state.robots)
+    robots[robot] = r._replace(behaviour=box, phase=P_PUSH, m=tuple(m))
+    return state._replace(robots=tuple(robots))
+
+
+def test_priority_based_suppression() -> None:
+    """Section 3.3 (D6): r1 pushes b0 (priority 0). A request for b1 of priority 1 is not
+    suppressed (m grows); a request for b2 of the same priority 0 is (m = 0). Parker would
+    suppress both."""
+    sc = make(
+        strengths=(2, 2, 2),
+        boxes=(Box("b0", 2, 6), Box("b1", 3, 4, priority=1), Box("b2", 3, 4)),
+    )
+    state = _pushing(sc, initial(sc), 1, 0)
+    _, f = hear(
+        sc,
+        state,
+        1,
+        Message(REQUEST, 2, 1, HEAVY, NONE),
+        Message(REQUEST, 0, 2, HEAVY, NONE),
+    )
+    assert (f[help_slot(sc, 1, 2)].activity_suppression, f[help_slot(sc, 1, 2)].motivation) == (
+        1,
+        4,
+    )
+    assert f[help_slot(sc, 2, 0)].activity_suppression == 0
+    assert f[help_slot(sc, 2, 0)].motivation == 0
+
+
+def test_acquiescence_gives_up_after_lambda() -> None:
+    """Section 3.6 (D10): r0 waits for help that never comes (r1 crashed at tick 1); it
+    activated push(b0) at tick 3, so at tick 3 + lambda + 1 = 14 active_age > lambda = 10."""
+    sc = make(
+        params=Params(lam=10),
+        boxes=(Box("b0", 3, 4, search=(1, 1)),),
+        faults=(Fault(1, "crash", 0, (1, 1), True),),
+    )
+    state = initial(sc)
+    behaviours = []
+    for t in range(1, 15):
+        state = step(sc, state, Choice(faults=(0,) if t == 1 else ()))
+        behaviours.append(state.robots[0].behaviour)
+    assert behaviours[2:13] == [0] * 11  # ticks 3..13 active
+    assert behaviours[13] == IDLE  # tick 14
+
+
+def test_acquiescence_yields_to_a_lower_id_after_psi() -> None:
+    """Section 3.6 (D10, D26): both robots take b0 at tick 3 and both find it heavy; r1
+    (higher id) yields at tick 8, when active_age = 5 > psi = 4; r0 stays."""
+    sc = make(boxes=(Box("b0", 3, 4, search=(1, 1)),))
+    state = initial(sc)
+    for _ in range(7):
+        state = step(sc, state, Choice(deliver=tuple(range(len(state.channel))), found=(0, 1)))
+    assert [r.behaviour for r in state.robots] == [0, 0]
+    state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
+    assert [r.behaviour for r in state.robots] == [0, IDLE]
+
+
+def test_tie_break_rotates_boxes_by_robot_index() -> None:
+    """Section 4 (D3): three equal robots cross theta for three equal boxes at tick 3; robot
+    i takes box i, and every other slot is suppressed at once (D18)."""
+    sc = make(strengths=(2, 2, 2), boxes=tuple(Box(f"b{j}", 2, 3) for j in range(3)))
+    state = initial(sc)
+    for _ in range(3):
+        state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
+    assert [r.behaviour for r in state.robots] == [0, 1, 2]
+    for i, r in enumerate(state.robots):
+        assert r.m[i] == 6
+        assert sum(r.m) == 6

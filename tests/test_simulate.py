@@ -1,0 +1,118 @@
+"""The simulator on the standard scenarios (spec/simulation.md, spec/handshake.md).
+
+The standard scenarios of spec/scenarios/ must complete within their tick budget, heavy boxes
+through the handshake in order, and a partially faulty robot must be helped, not replaced.
+"""
+
+from __future__ import annotations
+
+import json
+
+from reference.model import (
+    ACCEPT,
+    DONE,
+    IDLE,
+    P_H_JOINT,
+    P_JOINT,
+    PREPARED,
+    REQUEST,
+    START,
+    initial,
+    slot_task,
+)
+from reference.scenario import Scenario, load_scenario
+from reference.simulate import Tick, run
+from reference.trace import trace_to_itf
+
+from .conftest import SCENARIO_DIR
+
+SEEDS = range(1, 6)
+
+
+def ticks(sc: Scenario, seed: int) -> list[Tick]:
+    return list(run(sc, seed, sc.simulation.ticks))
+
+
+def test_every_standard_scenario_completes_within_its_budget(standard: Scenario) -> None:
+    """spec/simulation.md section 1: with the seeds 1..5, every box reaches the wall before
+    the scenario's tick budget (simulation.ticks)."""
+    for seed in SEEDS:
+        run_ = ticks(standard, seed)
+        assert not any(run_[-1].state.remaining), f"seed {seed}"
+        assert len(run_) < standard.simulation.ticks
+
+
+def _sent(run_: list[Tick], box: int) -> list[tuple[int, int]]:
+    """(tick, kind) of every message about ``box`` when it was sent."""
+    seen = []
+    for t in run_:
+        for kind in sorted(
+            {c.msg.kind for c in t.state.channel if c.age == 0 and c.msg.box == box}
+        ):
+            seen.append((t.tick, kind))
+    return seen
+
+
+def test_heavy_boxes_are_pushed_by_two_after_the_handshake_in_order(standard: Scenario) -> None:
+    """spec/handshake.md section 2: a heavy box (heavier than any one robot is strong) moves
+    only with two robots in joint, after request < accept < prepared < start, and its owner
+    reports done."""
+    heavy = [
+        j
+        for j, b in enumerate(standard.boxes)
+        if b.weight > max(r.strength for r in standard.robots)
+    ]
+    for seed in SEEDS:
+        run_ = ticks(standard, seed)
+        for j in heavy:
+            first: dict[int, int] = {}
+            for tick, kind in _sent(run_, j):
+                first.setdefault(kind, tick)
+            order = [first[k] for k in (REQUEST, ACCEPT, PREPARED, START, DONE)]
+            assert order == sorted(order), f"seed {seed} box {j}: {first}"
+            moves = [
+                t
+                for before, t in zip([None, *run_], run_, strict=False)
+                if (before.state if before else initial(standard)).remaining[j]
+                > t.state.remaining[j]
+            ]
+            assert moves
+            for t in moves:
+                if t.state.remaining[j]:
+                    phases = sorted(
+                        r.phase
+                        for r in t.state.robots
+                        if r.behaviour != IDLE and slot_task(standard, r.behaviour)[0] == j
+                    )
+                    assert phases == [P_JOINT, P_H_JOINT]
+                assert t.tick > first[START]
+
+
+def test_a_partially_faulty_robot_is_helped_not_replaced() -> None:
+    """spec/world.md section 5 (D23): r2 loses strength pushing b2 at tick 6; it keeps b2
+    (its behaviour never changes until b2 is at the wall), asks for help of type fault, and
+    b2 is then pushed by r2 in joint with a helper."""
+    for name in ("three-robots-partial-fault", "three-robots-partial-fault-lossy"):
+        sc = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+        r2 = 2
+        for seed in SEEDS:
+            run_ = ticks(sc, seed)
+            after_fault = [t for t in run_ if t.tick >= 6 and t.state.remaining[2]]
+            assert {t.state.robots[r2].behaviour for t in after_fault} == {2}
+            joint = [t for t in after_fault if t.state.robots[r2].phase == P_JOINT]
+            assert joint, f"{name} seed {seed}"
+            requests = {c.msg.a for t in run_ for c in t.state.channel if c.msg.kind == REQUEST}
+            assert requests == {1}  # type fault only: r2 never found b2 too heavy to try
+            assert not any(run_[-1].state.remaining)
+
+
+def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario) -> None:
+    """spec/simulation.md section 2: the RNG is the only source of choice."""
+
+    def text(seed: int) -> str:
+        run_ = ticks(standard, seed)
+        states = [initial(standard), *(t.state for t in run_)]
+        return json.dumps(trace_to_itf(standard, states, [t.choice for t in run_], "test"))
+
+    assert text(3) == text(3)
+    assert text(3) != text(4) or standard.channel.delay_max == 0
