@@ -1,10 +1,12 @@
 """The scenario: a frozen, validated description of one mission (spec/scenario-format.md).
 
 A scenario is to this project what a TLC ``.cfg`` is to a TLA+ spec: the constants the model
-is run with. :func:`load_scenario` reads YAML, checks it against ``spec/scenario.schema.json``
-and then against the semantic rules of spec/scenario-format.md section 3; every failure is a
-:class:`ScenarioError` that names the file, the field, the line where known, what was expected
-and what was found.
+is run with. :func:`load_scenario` (a file) and :func:`parse_scenario` (a string) read YAML,
+check it against the JSON Schema ``spec/scenario.schema.json`` (a symlink to the package data
+file ``reference/scenario.schema.json``, see :func:`scenario_schema`) and then against the
+semantic rules of spec/scenario-format.md section 3. Every failure is a :class:`ScenarioError`
+whose one-line message names the file, the line, the field, what was expected and what was
+found (section 4).
 """
 
 from __future__ import annotations
@@ -53,6 +55,8 @@ class Params:
 
 @dataclass(frozen=True)
 class Robot:
+    """One robot (spec/scenario-format.md section 2.3); ``params`` are already merged (2.2)."""
+
     name: str
     strength: int
     speed: int = 1
@@ -62,6 +66,8 @@ class Robot:
 
 @dataclass(frozen=True)
 class Box:
+    """One box, that is, one task (spec/scenario-format.md section 2.4)."""
+
     name: str
     weight: int
     distance: int
@@ -72,6 +78,8 @@ class Box:
 
 @dataclass(frozen=True)
 class Channel:
+    """The broadcast channel (spec/scenario-format.md section 2.5)."""
+
     delay_min: int = 0
     delay_max: int = 0
     loss_budget: int = 0
@@ -102,6 +110,8 @@ class Simulation:
 
 @dataclass(frozen=True)
 class Scenario:
+    """One mission; ``source`` is the file it was loaded from (spec/scenario-format.md)."""
+
     name: str
     robots: tuple[Robot, ...]
     boxes: tuple[Box, ...]
@@ -444,7 +454,7 @@ def _is_integer(_checker: object, value: object) -> bool:
 
 
 def _pattern(
-    validator: Any, pattern: str, instance: object, _schema: Mapping[str, Any]
+    validator: Any, pattern: str, instance: object, _subschema: Mapping[str, Any]
 ) -> Iterator[ValidationError]:
     # ECMA-262 semantics: "$" matches only at the very end ("abc\n" does not match "^[a-z]+$").
     if not isinstance(instance, str):
@@ -936,7 +946,7 @@ def _semantic_problems(sc: Scenario, data: Mapping[str, Any], lines: _Lines) -> 
     crashed: dict[int, int] = {}
     known = ", ".join(r.name for r in sc.robots)
     for k, fault in enumerate(sc.faults):
-        if fault.window[0] != fault.window[1] or not fault.forced:
+        if not fault.forced:
             ordered(("faults", k, "window"), fault.window[0], fault.window[1], ("lo", "hi"))
         if fault.robot < 0:
             add(
