@@ -309,8 +309,18 @@ def choices(scenario: Scenario, state: State) -> list[Choice]:
 
 
 def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
-    """``[(choice, step(scenario, state, choice)) for choice in choices(...)]``."""
-    return [(c, step(scenario, state, c)) for c in choices(scenario, state)]
+    """``[(choice, step(scenario, state, choice)) for choice in choices(...)]``.
+
+    The choices of one state mostly differ in a few copies, so most robots see the same
+    inbox under many of them; a memo shared across the choices lets each robot decide once
+    per distinct input instead of once per choice. It caches ``_decide``, a pure function,
+    and changes no result.
+    """
+    memo: _Memo = {}
+    return [(c, step(scenario, state, c, memo=memo)) for c in choices(scenario, state)]
+
+
+_Memo = dict[tuple[int, tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
 
 
 # --- one tick ------------------------------------------------------------------------------------
@@ -319,12 +329,14 @@ def step(
     state: State,
     choice: Choice,
     record: list[tuple[int, Factors]] | None = None,
+    memo: _Memo | None = None,
 ) -> State:
     """The state one tick later under ``choice`` (spec/model.md section 3).
 
     ``record``, when given, receives ``(robot, factors)`` for every slot that is active, whose
     motivation is or was non-zero, or that is a help slot with sensory feedback 1; it never
-    changes the result.
+    changes the result. ``memo`` caches robot decisions across calls from one and the same
+    ``state`` (``successors`` passes a fresh one per state); it is ignored with ``record``.
     """
     n = scenario.n
     alive = list(state.alive)
@@ -358,11 +370,21 @@ def step(
     found = set(choice.found)
     outbox: list[Message] = []
     for i in range(n):
-        if alive[i]:
-            inbox[i].sort()
+        if not alive[i]:
+            continue
+        inbox[i].sort()
+        if memo is None or record is not None:
             robots[i] = _decide(
                 scenario, i, robots[i], inbox[i], strength[i], i in found, outbox, record
             )
+            continue
+        key = (i, tuple(inbox[i]), strength[i], i in found)
+        if key not in memo:
+            sent: list[Message] = []
+            decided = _decide(scenario, i, robots[i], inbox[i], strength[i], key[3], sent, None)
+            memo[key] = (decided, tuple(sent))
+        robots[i], sent_now = memo[key]
+        outbox.extend(sent_now)
     # 4. the world moves the boxes (spec/world.md section 2)
     remaining = list(state.remaining)
     moved = _push(scenario, robots, alive, strength, remaining)
