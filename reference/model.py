@@ -438,6 +438,13 @@ def _decide(
     active_age = min(r.active_age + 1, p.lam + 1)
     partner_age = min(r.partner_age + 1, tau)
     elapsed = r.elapsed + 1 if phase in SEARCH_PHASES else 0
+    # A robot not heard for tau is nobody: forgetting it keeps equal states equal (D7).
+    for s, a in enumerate(age):
+        if a >= tau:
+            by[s], tenure[s] = NONE, phi
+    for pair, a in enumerate(req_age):
+        if a >= req_cap:
+            req_partner[pair], req_type[pair] = NONE, HEAVY
     new_episode = [False] * len(by)
     sent: list[Message] = []
     own_box = slot_task(scenario, behaviour)[0] if behaviour != IDLE else NONE
@@ -609,7 +616,7 @@ def _decide(
         send_age=send_age if behaviour != IDLE else 0,
         partner=partner,
         partner_age=partner_age if partner != NONE else tau,
-        rtype=r.rtype,
+        rtype=r.rtype if phase in REQUESTER_PHASES else HEAVY,
         m=tuple(motivation),
         done=tuple(done),
         by=tuple(by),
