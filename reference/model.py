@@ -485,22 +485,24 @@ def _decide(
         elif kind == DECLARE:
             if msg.a == NONE:
                 hear(box, x)
+            elif msg.a == i:
+                offer(x, box)
             else:
                 hear(help_slot(scenario, box, msg.a), x)
-                if msg.a == i:
-                    offer(x, box)
         elif kind == REQUEST:
             hear(box, x)
             pair = box * n + x
             req_age[pair], req_type[pair], req_partner[pair] = 0, msg.a, msg.b
         elif kind == ACCEPT:
-            hear(help_slot(scenario, box, msg.a), x)
-            reset_age[box * n + msg.a] = 0
             if msg.a == i:
                 offer(x, box)
+            else:
+                hear(help_slot(scenario, box, msg.a), x)
+                reset_age[box * n + msg.a] = 0
         elif kind == PREPARED:
-            hear(help_slot(scenario, box, msg.a), x)
-            if msg.a == i:
+            if msg.a != i:
+                hear(help_slot(scenario, box, msg.a), x)
+            else:
                 offer(x, box)
                 if partner == x and phase in (P_PAIRED, P_JOINT) and box == own_box:
                     sent.append(Message(START, i, box, x))
@@ -525,7 +527,7 @@ def _decide(
         if k == i:
             continue  # nobody helps itself
         active = s == behaviour
-        pair = box * n + k
+        pair = box * n + k  # meaningful for help slots only
         # impatience: slow while another robot is on the task within its allowance (D8)
         slow = by[s] != NONE and age[s] < tau and tenure[s] < phi
         impatience = p.delta_slow if slow else p.delta_fast
