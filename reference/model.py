@@ -23,12 +23,15 @@ READY, DECLARE, REQUEST, ACCEPT, PREPARED, START, DONE = range(7)
 MESSAGE_KINDS = ("ready", "declare", "request", "accept", "prepared", "start", "done")
 NONE = -1
 """The empty value of a robot-valued field (no partner, no requester, nobody heard)."""
+JOINTLY = 1
+"""``declare.b`` of a helper that pushes jointly: its requester must be in joint too (D28)."""
 
 
 class Message(NamedTuple):
     """A broadcast. ``a`` and ``b`` depend on ``kind`` (spec/handshake.md section 1):
 
-    ready(sender); declare(sender, box, a=requester helped or NONE);
+    ready(sender); declare(sender, box, a=requester helped or NONE, b=JOINTLY while the helper
+    pushes in help-joint, else NONE);
     request(sender, box, a=request type, b=partner or NONE); accept(sender, box, a=requester);
     prepared(sender, box, a=requester); start(sender, box, a=helper); done(sender, box).
     """
@@ -199,36 +202,37 @@ def _request_cap(p: Params) -> int:
 
 
 # --- initial state ------------------------------------------------------------------------------
-def initial(scenario: Scenario) -> State:
-    """The state at tick 0: every robot idle and ready, every motivation 0 (m(0) = 0)."""
+def blank_robot(scenario: Scenario, i: int) -> RobotState:
+    """Robot i knowing nothing and doing nothing: at tick 0, and once it has crashed."""
     n, m = scenario.n, scenario.m
     slots, pairs = m + m * n, m * n
-    robots = []
-    for r in scenario.robots:
-        p = r.params
-        robots.append(
-            RobotState(
-                behaviour=IDLE,
-                phase=P_IDLE,
-                elapsed=0,
-                active_age=0,
-                send_age=0,
-                partner=NONE,
-                partner_age=p.tau,
-                rtype=HEAVY,
-                m=(0,) * slots,
-                done=(0,) * m,
-                by=(NONE,) * slots,
-                age=(p.tau,) * slots,
-                tenure=(p.phi,) * slots,
-                req_age=(_request_cap(p),) * pairs,
-                req_partner=(NONE,) * pairs,
-                req_type=(HEAVY,) * pairs,
-                reset_age=(p.reset_period,) * pairs,
-            )
-        )
+    p = scenario.robots[i].params
+    return RobotState(
+        behaviour=IDLE,
+        phase=P_IDLE,
+        elapsed=0,
+        active_age=0,
+        send_age=0,
+        partner=NONE,
+        partner_age=p.tau,
+        rtype=HEAVY,
+        m=(0,) * slots,
+        done=(0,) * m,
+        by=(NONE,) * slots,
+        age=(p.tau,) * slots,
+        tenure=(p.phi,) * slots,
+        req_age=(_request_cap(p),) * pairs,
+        req_partner=(NONE,) * pairs,
+        req_type=(HEAVY,) * pairs,
+        reset_age=(p.reset_period,) * pairs,
+    )
+
+
+def initial(scenario: Scenario) -> State:
+    """The state at tick 0: every robot idle and ready, every motivation 0 (m(0) = 0)."""
+    n = scenario.n
     return State(
-        robots=tuple(robots),
+        robots=tuple(blank_robot(scenario, i) for i in range(n)),
         remaining=tuple(b.distance for b in scenario.boxes),
         strength=tuple(r.strength for r in scenario.robots),
         alive=(1,) * n,
@@ -349,22 +353,22 @@ def step(
         fired[f] = 1
         if fault.kind == "crash":
             alive[fault.robot] = 0
-            dead = robots[fault.robot]
-            robots[fault.robot] = dead._replace(
-                behaviour=IDLE, phase=P_IDLE, partner=NONE, m=(0,) * len(dead.m)
-            )
+            robots[fault.robot] = blank_robot(scenario, fault.robot)  # nothing of it matters
         else:
-            strength[fault.robot] = fault.strength
+            strength[fault.robot] = min(strength[fault.robot], fault.strength)
     # 2. the channel (spec/world.md section 4)
     inbox: list[list[Message]] = [[] for _ in range(n)]
     deliver, lose = set(choice.deliver), set(choice.lose)
     channel: list[Copy] = []
+    lost = 0
     for idx, c in enumerate(state.channel):
         if not alive[c.receiver]:
-            continue
+            continue  # a copy to a robot that crashed vanishes; it is not a loss
         if idx in deliver:
             inbox[c.receiver].append(c.msg)
-        elif idx not in lose:
+        elif idx in lose:
+            lost += 1
+        else:
             channel.append(Copy(c.receiver, c.msg, c.age + 1))
     # 3. every live robot decides (spec/motivation.md, spec/handshake.md)
     found = set(choice.found)
@@ -404,7 +408,7 @@ def step(
         alive=tuple(alive),
         fired=tuple(fired),
         channel=tuple(channel),
-        losses_left=state.losses_left - len(choice.lose),
+        losses_left=state.losses_left - lost,
         clock=min(state.clock + 1, clock_cap(scenario)),
     )
 
@@ -451,12 +455,10 @@ def _decide(
 
     def hear(slot: int, x: int) -> None:
         # Keep the lowest-id robot heard on the task; a new one starts an episode (D7).
-        if age[slot] >= tau or by[slot] == NONE or x < by[slot]:
-            if by[slot] != x or age[slot] >= tau:
-                tenure[slot] = 0
-                new_episode[slot] = True
-            by[slot] = x
-            age[slot] = 0
+        # (A robot silent for tau was forgotten above, so by == NONE covers that case.)
+        if by[slot] == NONE or x < by[slot]:
+            by[slot], age[slot], tenure[slot] = x, 0, 0
+            new_episode[slot] = True
         elif by[slot] == x:
             age[slot] = 0
 
@@ -480,13 +482,15 @@ def _decide(
                     by[s], age[s], tenure[s] = NONE, tau, phi
             for j in range(m):
                 req_age[j * n + x], req_partner[j * n + x] = req_cap, NONE
-            if partner == x and phase in (P_PAIRED, P_JOINT):
+            if partner == x:
                 partner, phase = NONE, P_WAIT
         elif kind == DECLARE:
             if msg.a == NONE:
                 hear(box, x)
             elif msg.a == i:
                 offer(x, box)
+                if msg.b == JOINTLY and partner == x and phase == P_PAIRED:
+                    phase = P_JOINT  # my partner pushes already: my start was heard (D28)
             else:
                 hear(help_slot(scenario, box, msg.a), x)
         elif kind == REQUEST:
@@ -509,7 +513,8 @@ def _decide(
                     phase = P_JOINT
         elif kind == START:
             hear(box, x)
-            req_partner[box * n + x] = msg.a
+            if req_age[box * n + x] < req_cap:  # the start names the partner of a live request
+                req_partner[box * n + x] = msg.a
             if msg.a == i and phase == P_H_READY and behaviour == help_slot(scenario, box, x):
                 phase = P_H_JOINT
         elif kind == DONE:
@@ -582,9 +587,8 @@ def _decide(
         if behaviour != IDLE:
             motivation[behaviour] = 0
             sent.append(Message(READY, i))
-        best_priority = scenario.boxes[slot_task(scenario, best)[0]].priority
-        for s in candidates:
-            if s != best and scenario.boxes[slot_task(scenario, s)[0]].priority <= best_priority:
+        for s in candidates:  # none has a higher priority than best (D3)
+            if s != best:
                 motivation[s] = 0
         behaviour, partner, active_age, send_age, elapsed = best, NONE, 0, 0, 0
         box, k = slot_task(scenario, best)
@@ -649,6 +653,8 @@ def _periodic(i: int, phase: int, box: int, k: int, rtype: int, partner: int) ->
         return Message(REQUEST, i, box, rtype, partner)
     if phase == P_H_READY:
         return Message(PREPARED, i, box, k)
+    if phase == P_H_JOINT:
+        return Message(DECLARE, i, box, k, JOINTLY)
     return Message(DECLARE, i, box, k)
 
 
@@ -716,6 +722,7 @@ def _sense(
             partner_age=scenario.robots[i].params.tau,
             active_age=0,
             send_age=0,
+            rtype=HEAVY,
             m=tuple(m),
             done=tuple(done),
         )

@@ -42,7 +42,7 @@ class Params:
     delta_fast: int = 2
     delta_slow: int = 1
     tau: int = 8
-    phi: int = 12
+    phi: int = 6
     psi: int = 4
     lam: int = 60
     broadcast_period: int = 2

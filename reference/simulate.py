@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from typing import NamedTuple
 
 from reference.model import (
+    JOINTLY,
     MESSAGE_KINDS,
     NONE,
     PHASES,
@@ -101,6 +102,8 @@ def describe_message(scenario: Scenario, msg: Message) -> str:
         parts.append("partner " + (robot[msg.b].name if msg.b != NONE else "none"))
     elif kind in ("declare", "accept", "prepared") and msg.a != NONE:
         parts.append("for " + robot[msg.a].name)
+        if msg.b == JOINTLY:
+            parts.append("jointly")
     elif kind == "start":
         parts.append("helper " + robot[msg.a].name)
     return f"{kind}({' '.join(parts)})"

@@ -66,7 +66,7 @@ def scenarios(draw: st.DrawFn, max_robots: int = 3, max_boxes: int = 2) -> Scena
     if draw(st.booleans()):
         robot = draw(st.integers(0, n - 1))
         kind = draw(st.sampled_from(["partial", "crash"]))
-        lo = draw(st.integers(0, 10))
+        lo = draw(st.integers(1, 10))
         hi = draw(st.one_of(st.none(), st.integers(lo, lo + 10)))
         faults.append(
             Fault(

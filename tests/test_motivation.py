@@ -68,8 +68,9 @@ def test_help_impatience_multiplies_criticality_efficiency_and_request_type() ->
 def test_acceptance_heard_resets_for_reset_period_and_slows_impatience() -> None:
     """Section 3.4 (D9) and 3.1 (D8): r1 hears r0's request and r2's acceptance: impatience
     is delta_slow = 1 (another helper is on the task) and the reset holds m at 0 for
-    reset_period = 6 ticks; at the 7th tick m = (0 + 1) x (1 + 1) = 2."""
-    sc = make(strengths=(2, 2, 2))
+    reset_period = 6 ticks; at the 7th tick, r2's tenure (6) still within phi = 12,
+    m = (0 + 1) x (1 + 1) = 2."""
+    sc = make(strengths=(2, 2, 2), params=Params(phi=12))
     request = Message(REQUEST, 0, 0, HEAVY, NONE)
     state, f = hear(sc, initial(sc), 1, request, Message(ACCEPT, 2, 0, 0))
     slot = help_slot(sc, 0, 0)
@@ -79,6 +80,18 @@ def test_acceptance_heard_resets_for_reset_period_and_slows_impatience() -> None
         assert (f[slot].impatience_reset, state.robots[1].m[slot]) == (0, 0)
     state, f = hear(sc, state, 1, request)  # 6 ticks old: the reset is over
     assert (f[slot].impatience_reset, f[slot].help_request, f[slot].motivation) == (1, 1, 2)
+
+
+def test_impatience_turns_fast_once_the_allowance_phi_has_run_out() -> None:
+    """Section 3.1 (D8): the same, with phi = 6: at the 7th tick r2's tenure is 6 = phi, so
+    the rate is delta_fast again: m = (0 + 2) x (1 + 1) = 4."""
+    sc = make(strengths=(2, 2, 2), params=Params(phi=6))
+    request = Message(REQUEST, 0, 0, HEAVY, NONE)
+    state, _ = hear(sc, initial(sc), 1, request, Message(ACCEPT, 2, 0, 0))
+    for _ in range(6):
+        state, f = hear(sc, state, 1, request)
+    slot = help_slot(sc, 0, 0)
+    assert (f[slot].impatience, f[slot].motivation) == (2, 4)
 
 
 def test_parker_reset_on_first_hearing_then_slow_growth() -> None:

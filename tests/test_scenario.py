@@ -336,6 +336,14 @@ def test_fault_needs_exactly_one_of_at_or_window() -> None:
     assert_error(text, "15", "faults[0].window: expected exactly one of at or window, found both")
 
 
+def test_fault_at_tick_zero_could_never_happen() -> None:
+    """spec/scenario-format.md section 2.6: tick 0 is the initial state, so at >= 1."""
+    text = TEAM + "faults:\n  - robot: r0\n    kind: crash\n    at: 0\n"
+    assert_error(text, "14", "faults[0].at: expected an integer >= 1, found 0")
+    text = TEAM + "faults:\n  - robot: r0\n    kind: crash\n    window: [0, 3]\n"
+    assert_error(text, "14", "faults[0].window[0]: expected an integer >= 1, found 0")
+
+
 def test_loss_probability_range() -> None:
     """spec/scenario-format.md section 2.7: loss_probability is a number in [0, 1]."""
     text = TEAM + "simulation:\n  loss_probability: 1.5\n"
