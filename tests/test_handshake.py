@@ -1,0 +1,121 @@
+"""The handshake automaton (spec/handshake.md): arbitration, release, and loss recovery.
+
+Each test puts robots in a phase of the automaton, delivers messages, and checks the phase
+and the messages sent one tick later.
+"""
+
+from __future__ import annotations
+
+from reference.model import (
+    ACCEPT,
+    DECLARE,
+    IDLE,
+    JOINTLY,
+    NONE,
+    P_H_READY,
+    P_H_SEARCH,
+    P_JOINT,
+    P_PAIRED,
+    P_WAIT,
+    PREPARED,
+    READY,
+    REQUEST,
+    START,
+    Choice,
+    Copy,
+    Message,
+    State,
+    help_slot,
+    initial,
+    step,
+)
+from reference.scenario import HEAVY, Box, Scenario
+
+from .conftest import make
+
+SC = make(strengths=(2, 2, 2), boxes=(Box("b0", 3, 4, search=(1, 3)),))
+
+
+def put(sc: Scenario, state: State, i: int, slot: int, phase: int, **fields: int) -> State:
+    """``state`` with robot i active on ``slot`` in ``phase``."""
+    r = state.robots[i]
+    m = list(r.m)
+    m[slot] = sc.robots[i].params.theta
+    robots = list(state.robots)
+    robots[i] = r._replace(behaviour=slot, phase=phase, m=tuple(m), **fields)
+    return state._replace(robots=tuple(robots))
+
+
+def tick(state: State, *copies: tuple[int, Message]) -> tuple[State, set[Message]]:
+    """One tick delivering ``copies`` (receiver, message); the messages sent in it."""
+    channel = tuple(sorted(Copy(k, msg, 0) for k, msg in copies))
+    after = step(SC, state._replace(channel=channel), Choice(deliver=tuple(range(len(channel)))))
+    return after, {c.msg for c in after.channel}
+
+
+def requester() -> State:
+    """r0 waits for help with b0 (its request was heard by r1 and r2 one tick ago)."""
+    return put(SC, initial(SC), 0, 0, P_WAIT)
+
+
+def test_the_requester_takes_the_first_acceptor_and_names_it() -> None:
+    """Section 2, D11: two acceptances in one tick; the lower id becomes the partner, and the
+    request is re-broadcast at once naming it."""
+    after, sent = tick(requester(), (0, Message(ACCEPT, 2, 0, 0)), (0, Message(ACCEPT, 1, 0, 0)))
+    assert (after.robots[0].phase, after.robots[0].partner) == (P_PAIRED, 1)
+    assert Message(REQUEST, 0, 0, HEAVY, 1) in sent
+
+
+def test_an_acceptor_that_is_not_named_releases_and_reports_ready() -> None:
+    """Section 5, D5 and D11: r2 accepted too, but r0's request names r1: r2's sensory
+    feedback is 0, it releases and sends ready."""
+    state = put(SC, requester(), 2, help_slot(SC, 0, 0), P_H_SEARCH)
+    after, sent = tick(state, (2, Message(REQUEST, 0, 0, HEAVY, 1)))
+    assert after.robots[2].behaviour == IDLE
+    assert Message(READY, 2) in sent
+
+
+def test_preparation_is_answered_with_start_and_again_when_start_is_lost() -> None:
+    """Section 5, D27: every preparation report of the partner gets a start naming it."""
+    state = put(SC, requester(), 0, 0, P_PAIRED, partner=1, partner_age=0)
+    state = put(SC, state, 1, help_slot(SC, 0, 0), P_H_READY)
+    after, sent = tick(state, (0, Message(PREPARED, 1, 0, 0)))
+    assert after.robots[0].phase == P_JOINT
+    assert Message(START, 0, 0, 1) in sent
+    again, sent = tick(after, (0, Message(PREPARED, 1, 0, 0)))  # the start was lost
+    assert Message(START, 0, 0, 1) in sent
+
+
+def test_a_requester_that_timed_out_its_pushing_partner_rejoins() -> None:
+    """Section 5, D28: back in paired with r1, r0 hears r1 declare that it pushes jointly and
+    enters joint without another preparation report."""
+    state = put(SC, requester(), 0, 0, P_PAIRED, partner=1, partner_age=0)
+    after, _ = tick(state, (0, Message(DECLARE, 1, 0, 0, JOINTLY)))
+    assert after.robots[0].phase == P_JOINT
+    plain, _ = tick(state, (0, Message(DECLARE, 1, 0, 0)))
+    assert plain.robots[0].phase == P_PAIRED
+
+
+def test_a_silent_partner_is_presumed_stopped_after_tau() -> None:
+    """Section 5, D12: r0 hears nothing from its partner for tau = 8 ticks: it waits again and
+    re-broadcasts its request naming no partner."""
+    state = put(SC, requester(), 0, 0, P_PAIRED, partner=1, partner_age=0)
+    for _ in range(7):
+        state, _ = tick(state)
+        assert state.robots[0].phase == P_PAIRED
+    state, sent = tick(state)
+    assert (state.robots[0].phase, state.robots[0].partner) == (P_WAIT, NONE)
+    assert Message(REQUEST, 0, 0, HEAVY, NONE) in sent
+
+
+def test_a_helper_whose_requester_falls_silent_releases_after_tau() -> None:
+    """Section 5, D5: r1 helps r0; without r0's requests for tau = 8 ticks its sensory
+    feedback drops and it releases."""
+    state = initial(SC)
+    state, _ = tick(state, (1, Message(REQUEST, 0, 0, HEAVY, NONE)))
+    state = put(SC, state, 1, help_slot(SC, 0, 0), P_H_SEARCH)
+    released = []
+    for _ in range(8):
+        state, _ = tick(state)
+        released.append(state.robots[1].behaviour == IDLE)
+    assert released == [False] * 7 + [True]  # req_age reaches tau = 8 in the 8th tick
