@@ -82,7 +82,7 @@ def test_preparation_is_answered_with_start_and_again_when_start_is_lost() -> No
     after, sent = tick(state, (0, Message(PREPARED, 1, 0, 0)))
     assert after.robots[0].phase == P_JOINT
     assert Message(START, 0, 0, 1) in sent
-    again, sent = tick(after, (0, Message(PREPARED, 1, 0, 0)))  # the start was lost
+    _, sent = tick(after, (0, Message(PREPARED, 1, 0, 0)))  # the start was lost
     assert Message(START, 0, 0, 1) in sent
 
 
