@@ -549,8 +549,21 @@ def _decide(
             sf = int(active or not _requested(req_age, box, i, n, tau))
         else:
             sf = int(req_age[pair] < tau and req_partner[pair] in (NONE, i))
-        # activity suppression, priority-based (D6)
-        supp = int(behaviour == IDLE or active or scenario.boxes[box].priority > active_priority)
+        # activity suppression, priority-based (D6); a requester left waiting may help a
+        # lower id with a task of equal priority: at once on its own box, after psi on another
+        # (D29)
+        priority = scenario.boxes[box].priority
+        supp = int(
+            behaviour == IDLE
+            or active
+            or priority > active_priority
+            or (
+                priority == active_priority
+                and phase == P_WAIT
+                and NONE != k < i
+                and (box == own_box or active_age > p.psi)
+            )
+        )
         # impatience reset: Parker's at a first hearing, help's for reset_period (D9)
         if active:
             reset = 1

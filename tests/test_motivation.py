@@ -13,6 +13,7 @@ from reference.model import (
     IDLE,
     NONE,
     P_PUSH,
+    P_WAIT,
     REQUEST,
     Choice,
     Copy,
@@ -169,15 +170,49 @@ def test_acquiescence_gives_up_after_lambda() -> None:
 
 
 def test_acquiescence_yields_to_a_lower_id_after_psi() -> None:
-    """Section 3.6 (D10, D26): both robots take b0 at tick 3 and both find it heavy; r1
-    (higher id) yields at tick 8, when active_age = 5 > psi = 4; r0 stays."""
-    sc = make(boxes=(Box("b0", 3, 4, search=(1, 1)),))
+    """Section 3.6 (D10): both robots take b0 at tick 3 and search it for 8 ticks; r1 (higher
+    id) yields at tick 8, when active_age = 5 > psi = 4 and r0 is heard on b0; r0 stays."""
+    sc = make(boxes=(Box("b0", 3, 4, search=(8, 8)),))
     state = initial(sc)
     for _ in range(7):
-        state = step(sc, state, Choice(deliver=tuple(range(len(state.channel))), found=(0, 1)))
+        state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
     assert [r.behaviour for r in state.robots] == [0, 0]
     state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
     assert [r.behaviour for r in state.robots] == [0, IDLE]
+
+
+def _waiting(sc: Scenario, state: State, robot: int, box: int) -> State:
+    """``state`` with ``robot`` waiting for help with ``box`` for ``age`` ticks."""
+    state = _pushing(sc, state, robot, box)
+    robots = list(state.robots)
+    robots[robot] = robots[robot]._replace(phase=P_WAIT)
+    return state._replace(robots=tuple(robots))
+
+
+def test_a_waiting_requester_helps_a_lower_id_on_its_own_box_at_once() -> None:
+    """Section 3.3 (D29): r0 and r1 both wait for help with b0; r1 hears r0's request and
+    its help(b0, r0) is not suppressed: (0 + 2) x (1 + 1) = 4. r0's help(b0, r1) is."""
+    sc = make(boxes=(Box("b0", 3, 4),))
+    state = _waiting(sc, _waiting(sc, initial(sc), 0, 0), 1, 0)
+    _, f = hear(sc, state, 1, Message(REQUEST, 0, 0, HEAVY, NONE))
+    assert (f[help_slot(sc, 0, 0)].activity_suppression, f[help_slot(sc, 0, 0)].motivation) == (
+        1,
+        4,
+    )
+    _, f = hear(sc, state, 0, Message(REQUEST, 1, 0, HEAVY, NONE))
+    assert f[help_slot(sc, 0, 1)].activity_suppression == 0
+
+
+def test_a_waiting_requester_helps_a_lower_id_on_another_box_after_psi() -> None:
+    """Section 3.3 (D29): r1 waits with b1, r0 with b1's twin b0. r1 may help r0 only once it
+    has waited for more than psi = 4 ticks."""
+    sc = make(boxes=(Box("b0", 3, 4), Box("b1", 3, 4)))
+    state = _waiting(sc, _waiting(sc, initial(sc), 0, 0), 1, 1)
+    request = Message(REQUEST, 0, 0, HEAVY, NONE)
+    slot = help_slot(sc, 0, 0)
+    for age in range(1, 6):
+        state, f = hear(sc, state, 1, request)
+        assert f[slot].activity_suppression == int(age > 4), age
 
 
 def test_tie_break_rotates_boxes_by_robot_index() -> None:

@@ -14,6 +14,8 @@ from reference.model import (
     IDLE,
     P_H_JOINT,
     P_JOINT,
+    P_PUSH,
+    P_TRY,
     PREPARED,
     REQUEST,
     START,
@@ -27,6 +29,7 @@ from reference.trace import trace_to_itf
 from .conftest import SCENARIO_DIR
 
 SEEDS = range(1, 6)
+PUSHING = (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
 
 
 def ticks(sc: Scenario, seed: int) -> list[Tick]:
@@ -82,9 +85,11 @@ def test_heavy_boxes_are_pushed_by_two_after_the_handshake_in_order(standard: Sc
                     phases = sorted(
                         r.phase
                         for r in t.state.robots
-                        if r.behaviour != IDLE and slot_task(standard, r.behaviour)[0] == j
+                        if r.behaviour != IDLE
+                        and slot_task(standard, r.behaviour)[0] == j
+                        and r.phase in PUSHING
                     )
-                    assert phases == [P_JOINT, P_H_JOINT]
+                    assert phases == [P_JOINT, P_H_JOINT]  # a helper not chosen may wait
                 assert t.tick > first[START]
 
 

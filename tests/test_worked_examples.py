@@ -65,19 +65,19 @@ def run_eager(
 
 
 def test_5_1_two_robots_one_heavy_box() -> None:
-    """Section 5.1: r1's help(b0, r0) is 0 while suppressed, 4 at tick 9, 6 (= theta) from
-    tick 10; the box reaches the wall at tick 16."""
+    """Section 5.1: r1's help(b0, r0) is suppressed while r1 searches, then (D29) 4 at tick 5
+    and 6 (= theta) at tick 6; the box moves from tick 9 and is at the wall at tick 12."""
     sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
     rows = run_eager(sc, 1, help_slot(sc, 0, 0), set(), 20)
-    assert [rows[t].activity_suppression for t in (5, 6, 7, 8)] == [0, 0, 0, 0]
-    assert (rows[9].previous, rows[9].impatience, rows[9].help_request, rows[9].motivation) == (
+    assert (rows[5].previous, rows[5].impatience, rows[5].help_request, rows[5].motivation) == (
         0,
         2,
         1,
         4,
     )
-    assert (rows[10].previous, rows[10].motivation) == (4, 6)
-    assert max(rows) == 16
+    assert (rows[6].previous, rows[6].motivation) == (4, 6)
+    assert all(rows[t].motivation == 6 for t in range(7, 12))
+    assert max(rows) == 12
 
 
 def test_5_2_every_help_weight_in_one_step() -> None:
