@@ -320,11 +320,11 @@ def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
     per distinct input instead of once per choice. It caches ``_decide``, a pure function,
     and changes no result.
     """
-    memo: _Memo = {}
+    memo: Memo = {}
     return [(c, step(scenario, state, c, memo=memo)) for c in choices(scenario, state)]
 
 
-_Memo = dict[tuple[int, tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
+Memo = dict[tuple[int, tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
 
 
 # --- one tick ------------------------------------------------------------------------------------
@@ -333,7 +333,7 @@ def step(
     state: State,
     choice: Choice,
     record: list[tuple[int, Factors]] | None = None,
-    memo: _Memo | None = None,
+    memo: Memo | None = None,
 ) -> State:
     """The state one tick later under ``choice`` (spec/model.md section 3).
 

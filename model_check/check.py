@@ -1,0 +1,139 @@
+"""Checking properties on the explored graph: one exploration, every property judged.
+
+Invariants, step properties and deadlock freedom are judged while the explorer expands each
+state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to, and "no
+robot keeps one behaviour forever") is judged on the whole graph afterwards, as lassos
+(``model_check.liveness``). A verdict is ``holds`` only when the exploration was exhaustive;
+a bound that was hit makes it ``unknown`` and names the bound (spec/checking.md section 2).
+"""
+
+from __future__ import annotations
+
+from array import array
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from model_check.explore import Bounds, Graph, explore
+from model_check.liveness import Lasso, find_lasso
+from model_check.properties import Property
+from reference.model import IDLE, Choice, State, initial, is_terminal
+from reference.scenario import Scenario
+
+HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = "holds", "violated", "unknown", "n/a"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    prop: Property
+    status: str
+    detail: str = ""
+    counterexample: Lasso | None = None
+
+
+@dataclass
+class _Liveness:
+    """Labels of one leads-to instance, one entry per expanded state (BFS id order)."""
+
+    prop: Property
+    instance: int
+    label: array  # type: ignore[type-arg]
+    starts: list[int]
+
+
+def check(
+    scenario: Scenario,
+    props: Sequence[Property],
+    bounds: Bounds = Bounds(),
+    progress: Callable[[Graph, int], None] | None = None,
+) -> tuple[Graph, list[Verdict]]:
+    """Explore ``scenario`` once and judge every property in ``props``."""
+    active = [p for p in props if p.applies(scenario)]
+    found: dict[str, Verdict] = {}
+    safety = [p for p in active if p.kind in ("invariant", "step", "deadlock")]
+    s0 = initial(scenario)
+    lives: list[_Liveness] = []
+    for p in active:
+        if p.goal is not None:
+            for x in range(len(p.goal(scenario, s0))):
+                lives.append(_Liveness(p, x, array("b"), [0] if p.trigger is None else []))
+    stuck = [array("b") for _ in scenario.robots] if _named(active, "no-deadlock") else []
+
+    def violated(p: Property, path: list[int], detail: str) -> None:
+        if p.name not in found:
+            found[p.name] = Verdict(p, VIOLATED, detail, Lasso(path, []))
+
+    def visit(
+        graph: Graph, u: int, state: State, succ: list[tuple[int, Choice, State, int]]
+    ) -> None:
+        path: list[int] | None = None
+        for p in safety:
+            if p.name in found:
+                continue
+            if p.state is not None and not p.state(scenario, state):
+                path = path if path is not None else graph.path(u)
+                violated(p, path, f"state {len(path)} breaks it")
+            elif p.step is not None:
+                for k, choice, nxt, _ in succ:
+                    if not p.step(scenario, state, choice, nxt):
+                        path = path if path is not None else graph.path(u)
+                        violated(p, [*path, k], f"step {len(path) + 1} breaks it")
+                        break
+            elif p.kind == "deadlock" and not succ and not is_terminal(state):
+                path = path if path is not None else graph.path(u)
+                violated(p, path, f"state {len(path)} has no successor")
+        terminal = is_terminal(state)
+        for live in lives:
+            assert live.prop.goal is not None
+            goal = live.prop.goal(scenario, state)[live.instance]
+            live.label.append(-1 if goal else 0)
+            if live.prop.trigger is not None and live.prop.trigger(scenario, state)[live.instance]:
+                live.starts.append(u)
+        for i, label in enumerate(stuck):
+            b = state.robots[i].behaviour
+            label.append(b if b != IDLE and not terminal else -1)
+
+    def decided() -> bool:
+        return not lives and not stuck and all(p.name in found for p in safety)
+
+    graph = explore(scenario, bounds, visit=visit, progress=progress, stop=decided)
+    for live in lives:
+        _pad(live.label, graph.states)
+        if live.prop.name in found:
+            continue
+        lasso = find_lasso(graph, live.label, live.starts)
+        if lasso is not None:
+            what = "ends" if lasso.loop is None else "loops forever"
+            found[live.prop.name] = Verdict(
+                live.prop,
+                VIOLATED,
+                f"a run {what} without the goal (instance {live.instance})",
+                lasso,
+            )
+    for i, label in enumerate(stuck):
+        _pad(label, graph.states)
+        if "no-deadlock" not in found:
+            lasso = find_lasso(graph, label, range(graph.states))
+            if lasso is not None:
+                p = next(p for p in active if p.name == "no-deadlock")
+                name = scenario.robots[i].name
+                found[p.name] = Verdict(p, VIOLATED, f"{name} keeps one behaviour forever", lasso)
+    verdicts = []
+    for p in props:
+        if not p.applies(scenario):
+            verdicts.append(Verdict(p, NOT_APPLICABLE, f"assumption: {p.assumption}"))
+        elif p.name in found:
+            verdicts.append(found[p.name])
+        elif graph.complete:
+            verdicts.append(Verdict(p, HOLDS, f"exhaustive, {graph.states} states"))
+        else:
+            verdicts.append(Verdict(p, UNKNOWN, f"{graph.stopped} after {graph.states} states"))
+    return graph, verdicts
+
+
+def _named(props: Sequence[Property], name: str) -> bool:
+    return any(p.name == name for p in props)
+
+
+def _pad(label: array, n: int) -> None:  # type: ignore[type-arg]
+    """States never expanded (a bound was hit) are outside every labelled subgraph."""
+    label.extend([-1] * (n - len(label)))

@@ -1,0 +1,322 @@
+"""The property catalogue of spec/properties.md, as data.
+
+A property has a name, a kind, the spec section it formalises, a one-line summary, the
+assumption under which it must hold, and its predicate:
+
+- ``invariant``: ``state(scenario, s)`` holds in every reachable state;
+- ``step``: ``step(scenario, s, choice, s2)`` holds on every transition;
+- ``leads-to``: for every instance ``x``, whenever ``trigger(scenario, s)[x]`` holds,
+  ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is leads-to from
+  the initial state: ``trigger`` is ``None``);
+- ``deadlock``: no reachable state that is not terminal lacks a successor, and no robot keeps
+  one active behaviour forever.
+
+Predicates read states only; they never call ``step`` or re-derive a rule.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from reference.model import (
+    ACCEPT,
+    DECLARE,
+    IDLE,
+    JOINTLY,
+    NONE,
+    P_H_JOINT,
+    P_H_READY,
+    P_JOINT,
+    P_PUSH,
+    P_TRY,
+    P_WAIT,
+    PREPARED,
+    START,
+    Choice,
+    Message,
+    State,
+    help_slot,
+    slot_task,
+)
+from reference.scenario import Scenario
+
+PUSHING = (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
+Pred = Callable[[Scenario, State], bool]
+Instances = Callable[[Scenario, State], tuple[bool, ...]]
+StepPred = Callable[[Scenario, State, Choice, State], bool]
+
+
+@dataclass(frozen=True)
+class Property:
+    name: str
+    kind: str
+    section: str
+    summary: str
+    assumption: str = "none"
+    applies: Callable[[Scenario], bool] = lambda sc: True
+    state: Pred | None = None
+    step: StepPred | None = None
+    trigger: Instances | None = None
+    goal: Instances | None = None
+
+
+# --- helpers over states -----------------------------------------------------------------------
+def heavy_boxes(sc: Scenario) -> list[int]:
+    """Boxes no single robot of the team can push at the start."""
+    strongest = max(r.strength for r in sc.robots)
+    return [j for j, b in enumerate(sc.boxes) if b.weight > strongest]
+
+
+def team_able(sc: Scenario) -> bool:
+    """No robot can crash, and every box stays movable whatever partial faults happen."""
+    if any(f.kind == "crash" for f in sc.faults):
+        return False
+    strength = [r.strength for r in sc.robots]
+    for f in sc.faults:
+        strength[f.robot] = min(strength[f.robot], f.strength)
+    top = sorted(strength)[-2:]
+    return all(b.weight <= sum(top) for b in sc.boxes) and max(strength) > 0
+
+
+def pushers(sc: Scenario, s: State, box: int) -> list[int]:
+    return [
+        i
+        for i, r in enumerate(s.robots)
+        if s.alive[i]
+        and r.behaviour != IDLE
+        and r.phase in PUSHING
+        and slot_task(sc, r.behaviour)[0] == box
+    ]
+
+
+def shared(sc: Scenario, s: State, box: int) -> bool:
+    """Box pushed by exactly a requester in joint and its partner in help-joint."""
+    who = pushers(sc, s, box)
+    if len(who) != 2:
+        return False
+    a, b = who if s.robots[who[0]].phase == P_JOINT else who[::-1]
+    ra, rb = s.robots[a], s.robots[b]
+    return (
+        ra.phase == P_JOINT
+        and ra.partner == b
+        and rb.phase == P_H_JOINT
+        and rb.behaviour == help_slot(sc, box, a)
+    )
+
+
+def sent(s2: State, kind: int) -> set[Message]:
+    """The messages of ``kind`` sent in the step that produced ``s2`` (copies of age 0)."""
+    return {c.msg for c in s2.channel if c.age == 0 and c.msg.kind == kind}
+
+
+def delivered(s: State, choice: Choice, kind: int) -> list[tuple[int, Message]]:
+    """(receiver, message) of every copy of ``kind`` delivered by ``choice``."""
+    return [
+        (s.channel[k].receiver, s.channel[k].msg)
+        for k in choice.deliver
+        if s.channel[k].msg.kind == kind
+    ]
+
+
+# --- the predicates ----------------------------------------------------------------------------
+def one_active_behaviour(sc: Scenario, s: State) -> bool:
+    for i, r in enumerate(s.robots):
+        theta = sc.robots[i].params.theta
+        at_theta = {k for k, m in enumerate(r.m) if m >= theta}
+        if at_theta != (set() if r.behaviour == IDLE else {r.behaviour}):
+            return False
+        if not s.alive[i] and r.behaviour != IDLE:
+            return False
+    return True
+
+
+def motivation_bounded(sc: Scenario, s: State) -> bool:
+    return all(0 <= m <= sc.robots[i].params.theta for i, r in enumerate(s.robots) for m in r.m)
+
+
+def at_most_two_per_task(sc: Scenario, s: State) -> bool:
+    if any(len(pushers(sc, s, j)) > 2 for j in range(sc.m)):
+        return False
+    helping = [r.behaviour for r in s.robots if r.phase == P_H_JOINT]
+    return len(helping) == len(set(helping))
+
+
+def delivery_within_bound(sc: Scenario, s: State) -> bool:
+    return all(c.age <= sc.channel.delay_max for c in s.channel)
+
+
+def heavy_box_never_moves_alone(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    for j, box in enumerate(sc.boxes):
+        if s2.remaining[j] == s.remaining[j] or s2.remaining[j] == 0:
+            continue  # not moved, or at the wall (its pushers have released: not judged)
+        who = pushers(sc, s2, j)
+        if len(who) == 1 and s2.strength[who[0]] < box.weight:
+            return False
+        if len(who) == 2 and not shared(sc, s2, j):
+            return False
+        if len(who) not in (1, 2):
+            return False
+    return True
+
+
+def help_answered_only_after_reset(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    n = sc.n
+    for msg in sent(s2, ACCEPT):
+        p = sc.robots[msg.sender].params
+        if s2.robots[msg.sender].reset_age[msg.box * n + msg.a] < p.reset_period:
+            return False  # accepted while its own reset for (box, requester) was in force
+    for receiver, msg in delivered(s, choice, ACCEPT):
+        heard = receiver != msg.a and s2.alive[receiver]
+        if heard and s2.robots[receiver].reset_age[msg.box * n + msg.a] != 0:
+            return False  # an acceptance heard did not put the reset in force
+    return True
+
+
+def handshake_in_order(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    n = sc.n
+    for msg in sent(s2, ACCEPT):
+        r, before = s2.robots[msg.sender], s.robots[msg.sender]
+        slot = help_slot(sc, msg.box, msg.a)
+        tau = sc.robots[msg.sender].params.tau
+        if r.behaviour != slot or before.behaviour == slot:
+            return False  # an acceptance is the first message of a new help behaviour
+        if r.req_age[msg.box * n + msg.a] >= tau:
+            return False  # ... and answers a request that was heard
+    for msg in sent(s2, PREPARED):
+        r = s2.robots[msg.sender]
+        if r.behaviour != help_slot(sc, msg.box, msg.a) or r.phase != P_H_READY:
+            return False
+    prepared = delivered(s, choice, PREPARED)
+    for msg in sent(s2, START):
+        r = s2.robots[msg.sender]
+        if r.behaviour != msg.box or r.phase != P_JOINT or r.partner != msg.a:
+            return False
+        if (msg.sender, msg.a) not in {(k, m.sender) for k, m in prepared if m.a == k}:
+            return False  # a start answers the partner's preparation report
+    starts = delivered(s, choice, START)
+    joint = {(k, m.sender) for k, m in prepared if m.a == k} | {
+        (k, m.sender) for k, m in delivered(s, choice, DECLARE) if m.a == k and m.b == JOINTLY
+    }
+    for i, (before, after) in enumerate(zip(s.robots, s2.robots, strict=True)):
+        if after.phase == P_H_JOINT and before.phase != P_H_JOINT:
+            box, k = slot_task(sc, after.behaviour)
+            if (i, Message(START, k, box, i)) not in starts:
+                return False  # a helper pushes only after the start command naming it
+        joins = after.phase == P_JOINT and before.phase != P_JOINT
+        if joins and (i, after.partner) not in joint:
+            return False  # a requester pushes only once its partner is prepared
+    return True
+
+
+def mission_done(sc: Scenario, s: State) -> tuple[bool, ...]:
+    return (not any(s.remaining),)
+
+
+def boxes_shared(sc: Scenario, s: State) -> tuple[bool, ...]:
+    return tuple(shared(sc, s, j) or not s.remaining[j] for j in heavy_boxes(sc))
+
+
+def waiting_for_help(sc: Scenario, s: State) -> tuple[bool, ...]:
+    """Per (robot, box): the robot waits for help with the box, nobody accepted yet."""
+    return tuple(r.behaviour == j and r.phase == P_WAIT for r in s.robots for j in range(sc.m))
+
+
+def answered(sc: Scenario, s: State) -> tuple[bool, ...]:
+    """Per (robot, box): it has a partner for the box, or the box is at the wall."""
+    return tuple(
+        (r.behaviour == j and r.partner != NONE) or not s.remaining[j]
+        for r in s.robots
+        for j in range(sc.m)
+    )
+
+
+CATALOGUE: tuple[Property, ...] = (
+    Property(
+        "one-active-behaviour",
+        "invariant",
+        "motivation.md 4",
+        "the active slot is the only slot at theta; an idle or crashed robot has none",
+        state=one_active_behaviour,
+    ),
+    Property(
+        "motivation-bounded",
+        "invariant",
+        "motivation.md 3",
+        "0 <= m <= theta for every slot of every robot (saturation, D15)",
+        state=motivation_bounded,
+    ),
+    Property(
+        "at-most-two-per-task",
+        "invariant",
+        "decisions.md D2, D11",
+        "never more than two robots push one box, never two helpers in joint for one request",
+        state=at_most_two_per_task,
+    ),
+    Property(
+        "delivery-within-bound",
+        "invariant",
+        "world.md 4",
+        "no message copy is in flight for longer than d_max ticks",
+        state=delivery_within_bound,
+    ),
+    Property(
+        "heavy-box-never-moves-alone",
+        "step",
+        "world.md 2",
+        "a box moves with one pusher strong enough, or with exactly a requester and its helper",
+        step=heavy_box_never_moves_alone,
+    ),
+    Property(
+        "help-answered-only-after-reset",
+        "step",
+        "motivation.md 3.4",
+        "no acceptance is sent while the sender's reset for it is in force; every acceptance "
+        "puts that reset in force in every robot that receives it",
+        step=help_answered_only_after_reset,
+    ),
+    Property(
+        "handshake-in-order",
+        "step",
+        "handshake.md 2",
+        "request, accept, prepared, start, joint push: each step only after the one before",
+        step=handshake_in_order,
+    ),
+    Property(
+        "no-deadlock",
+        "deadlock",
+        "model.md 5",
+        "every state that is not terminal has a successor, and no robot keeps one active "
+        "behaviour forever",
+    ),
+    Property(
+        "every-heavy-box-eventually-shared",
+        "eventually",
+        "decisions.md D2, D11",
+        "every heavy box is eventually pushed by exactly two robots",
+        "no crash; every box stays movable under the partial faults",
+        applies=team_able,
+        goal=boxes_shared,
+    ),
+    Property(
+        "every-request-eventually-answered",
+        "leads-to",
+        "handshake.md 2",
+        "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
+        "no crash; every box stays movable under the partial faults",
+        applies=team_able,
+        trigger=waiting_for_help,
+        goal=answered,
+    ),
+    Property(
+        "mission-completes",
+        "eventually",
+        "model.md 5",
+        "every run ends with every box at the wall",
+        "no crash; every box stays movable under the partial faults",
+        applies=team_able,
+        goal=mission_done,
+    ),
+)
+
+BY_NAME = {p.name: p for p in CATALOGUE}
