@@ -21,6 +21,22 @@ from reference.scenario import FAULT, HEAVY, Params, Scenario
 # --- messages: Asama's seven procedures (spec/handshake.md section 1) -------------------------
 READY, DECLARE, REQUEST, ACCEPT, PREPARED, START, DONE = range(7)
 MESSAGE_KINDS = ("ready", "declare", "request", "accept", "prepared", "start", "done")
+MUTANTS = {
+    "no-impatience-reset": "the impatience reset never zeroes motivation (D9 dropped)",
+    "no-arbitration": "the requester does not choose: every acceptor is started and keeps helping",
+    "parker-suppression": "Parker's suppression: an active behaviour suppresses every other",
+    "no-help-boost": "the (1 + Help_Request) factor of equation (1) is removed",
+    "single-help-request": "the help request is sent once, never re-broadcast",
+    "no-help": "plain ALLIANCE: no help requests, no help behaviours; replacement only",
+    "no-give-up": "acquiescence never gives up after lambda",
+    "no-saturation": "motivation is not capped at theta (D15 dropped)",
+    "no-inhibition": "an activation does not suppress the other candidates at once (D18 dropped)",
+    "solo-heavy": "one robot moves any box alone, whatever its weight (D2 dropped)",
+    "late-delivery": "a copy may be held one tick past d_max (the channel bound broken)",
+}
+"""Named variants of the rules, each breaking one (spec/checking.md section 4). The model
+itself is ``scenario.mutant == ""``; every mutant is a test of the properties, never a model."""
+
 NONE = -1
 """The empty value of a robot-valued field (no partner, no requester, nobody heard)."""
 JOINTLY = 1
@@ -272,9 +288,10 @@ def options(scenario: Scenario, state: State) -> Options:
     ch = scenario.channel
     can_lose = state.losses_left > 0
     copies = []
+    hold_until = ch.delay_max + (scenario.mutant == "late-delivery")
     for idx, c in enumerate(state.channel):
         if c.age >= ch.delay_min:
-            copies.append((idx, c.age < ch.delay_max, can_lose))
+            copies.append((idx, c.age < hold_until, can_lose))
     return Options(tuple(faults), tuple(found), tuple(copies), state.losses_left)
 
 
@@ -430,6 +447,7 @@ def _decide(
     req_cap = _request_cap(p)
     behaviour, phase = r.behaviour, r.phase
     partner = r.partner
+    mutant = scenario.mutant
     # 3a. time passes: every age grows, saturating (spec/model.md section 2.3)
     by = list(r.by)
     age = [min(a + 1, tau) for a in r.age]
@@ -469,7 +487,8 @@ def _decide(
             return
         if partner == NONE:
             partner, partner_age, phase = x, 0, P_PAIRED
-            sent.append(Message(REQUEST, i, box, r.rtype, x))
+            if mutant != "single-help-request":
+                sent.append(Message(REQUEST, i, box, r.rtype, x))
         elif partner == x:
             partner_age = 0
 
@@ -508,7 +527,8 @@ def _decide(
                 hear(help_slot(scenario, box, msg.a), x)
             else:
                 offer(x, box)
-                if partner == x and phase in (P_PAIRED, P_JOINT) and box == own_box:
+                chosen = partner == x or mutant == "no-arbitration"
+                if chosen and phase in (P_PAIRED, P_JOINT) and box == own_box:
                     sent.append(Message(START, i, box, x))
                     phase = P_JOINT
         elif kind == START:
@@ -522,7 +542,8 @@ def _decide(
     # 3c. a partner silent for tau is presumed stopped (D12)
     if phase in (P_PAIRED, P_JOINT) and partner_age >= tau:
         partner, phase = NONE, P_WAIT
-        sent.append(Message(REQUEST, i, own_box, r.rtype, NONE))
+        if mutant != "single-help-request":
+            sent.append(Message(REQUEST, i, own_box, r.rtype, NONE))
 
     # 3d. equation (1) for every slot (spec/motivation.md section 3)
     active_priority = scenario.boxes[own_box].priority if behaviour != IDLE else -1
@@ -543,12 +564,13 @@ def _decide(
                 * p.type_weight[req_type[pair]]
             )
         # sensory feedback (D4, D5)
-        if done[box] or strength <= 0:
+        if done[box] or strength <= 0 or (k != NONE and mutant == "no-help"):
             sf = 0
         elif k == NONE:
             sf = int(active or not _requested(req_age, box, i, n, tau))
         else:
-            sf = int(req_age[pair] < tau and req_partner[pair] in (NONE, i))
+            named = req_partner[pair] in (NONE, i) or mutant == "no-arbitration"
+            sf = int(req_age[pair] < tau and named)
         # activity suppression, priority-based (D6); a requester left waiting may help a
         # lower id with a task of equal priority: at once on its own box, after psi on another
         # (D29)
@@ -556,16 +578,21 @@ def _decide(
         supp = int(
             behaviour == IDLE
             or active
-            or priority > active_priority
             or (
-                priority == active_priority
-                and phase == P_WAIT
-                and NONE != k < i
-                and (box == own_box or active_age > p.psi)
+                mutant != "parker-suppression"
+                and (
+                    priority > active_priority
+                    or (
+                        priority == active_priority
+                        and phase == P_WAIT
+                        and NONE != k < i
+                        and (box == own_box or active_age > p.psi)
+                    )
+                )
             )
         )
         # impatience reset: Parker's at a first hearing, help's for reset_period (D9)
-        if active:
+        if active or mutant == "no-impatience-reset":
             reset = 1
         elif k == NONE:
             reset = int(not new_episode[s])
@@ -580,9 +607,11 @@ def _decide(
             and age[s] < tau
             and (k == NONE or req_partner[pair] != i)
         )
-        acq = int(not (active and (active_age > p.lam or yields)))
-        value = (r.m[s] + impatience) * sf * supp * reset * (1 + help_request) * acq
-        motivation[s] = min(p.theta, value)
+        gives_up = active_age > p.lam and mutant != "no-give-up"
+        acq = int(not (active and (gives_up or yields)))
+        boost = 1 if mutant == "no-help-boost" else 1 + help_request
+        value = (r.m[s] + impatience) * sf * supp * reset * boost * acq
+        motivation[s] = value if mutant == "no-saturation" else min(p.theta, value)
         if record is not None and (r.m[s] or motivation[s] or active or (k != NONE and sf)):
             factors = Factors(
                 s, r.m[s], impatience, sf, supp, reset, help_request, acq, motivation[s]
@@ -590,18 +619,20 @@ def _decide(
             record.append((i, factors))
 
     # 3e. release and activation (spec/motivation.md section 4)
+    # A behaviour released in this tick says only ready: what hearing produced for it (a
+    # start, a request) is withdrawn, so no robot acts on a task its sender has left (D19).
     if behaviour != IDLE and motivation[behaviour] == 0:
         behaviour, phase, partner = IDLE, P_IDLE, NONE
-        sent.append(Message(READY, i))
+        sent = [Message(READY, i)]
     candidates = [s for s in range(len(motivation)) if s != behaviour and motivation[s] >= p.theta]
     send_age = min(r.send_age + 1, max(p.broadcast_period, p.request_period))
     if candidates:
         best = min(candidates, key=lambda s: _activation_key(scenario, i, s))
         if behaviour != IDLE:
             motivation[behaviour] = 0
-            sent.append(Message(READY, i))
+            sent = [Message(READY, i)]
         for s in candidates:  # none has a higher priority than best (D3)
-            if s != best:
+            if s != best and mutant != "no-inhibition":
                 motivation[s] = 0
         behaviour, partner, active_age, send_age, elapsed = best, NONE, 0, 0, 0
         box, k = slot_task(scenario, best)
@@ -625,7 +656,8 @@ def _decide(
             send_age = 0
         elif send_age >= period:
             send_age = 0
-            sent.append(periodic)
+            if not (periodic.kind == REQUEST and mutant in ("single-help-request", "no-help")):
+                sent.append(periodic)
     outbox.extend(sent)
     return RobotState(
         behaviour=behaviour,
@@ -690,7 +722,8 @@ def _push(
         weight = scenario.boxes[j].weight
         if len(who) == 1:
             (i,) = who
-            ok = robots[i].phase in (P_TRY, P_PUSH) and strength[i] >= weight
+            strong = strength[i] >= weight or scenario.mutant == "solo-heavy"
+            ok = robots[i].phase in (P_TRY, P_PUSH) and strong
         elif len(who) == 2:
             a, b = who
             if robots[b].phase == P_JOINT:
@@ -743,6 +776,7 @@ def _sense(
         return r._replace(phase=P_PUSH) if r.phase == P_TRY else r
     if r.phase in (P_TRY, P_PUSH):
         rtype = HEAVY if r.phase == P_TRY else FAULT
-        outbox.append(Message(REQUEST, i, box, rtype, NONE))
+        if scenario.mutant != "no-help":
+            outbox.append(Message(REQUEST, i, box, rtype, NONE))
         return r._replace(phase=P_WAIT, rtype=rtype, send_age=0)
     return r

@@ -120,6 +120,7 @@ class Scenario:
     simulation: Simulation = Simulation()
     description: str = ""
     source: str = "<memory>"
+    mutant: str = ""  # a named variant of the rules (reference.model.MUTANTS); "" is the model
 
     @property
     def n(self) -> int:

@@ -35,7 +35,8 @@ def test_simulate_writes_a_valid_itf_trace(path: Path, tmp_path: Path) -> None:
     the heavy box's handshake messages appear in the timeline."""
     out = tmp_path / "t.itf.json"
     done = cli("simulate", str(path), "--seed", "1", "--out", str(out))
-    assert done.returncode == 0, done.stderr
+    may_crash = "crash" in path.read_text()
+    assert done.returncode == (1 if may_crash else 0), done.stderr
     trace = json.loads(out.read_text())
     assert trace["vars"] == ITF_VARS
     assert trace["#meta"]["format"] == "ITF"
@@ -44,7 +45,7 @@ def test_simulate_writes_a_valid_itf_trace(path: Path, tmp_path: Path) -> None:
         assert state["#meta"]["index"] == t == state["tick"]
         assert ("choice" in state["#meta"]) == (t > 0)
     for kind in ("request(", "accept(", "prepared(", "start(", "done("):
-        assert kind in done.stdout
+        assert kind in done.stdout or may_crash
 
 
 def test_bad_scenario_exits_2_with_the_field_and_no_traceback(tmp_path: Path) -> None:

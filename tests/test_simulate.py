@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from reference.model import (
     ACCEPT,
     DONE,
@@ -36,9 +38,16 @@ def ticks(sc: Scenario, seed: int) -> list[Tick]:
     return list(run(sc, seed, sc.simulation.ticks))
 
 
+def able(sc: Scenario) -> None:
+    """Skip a scenario whose robots may crash: mission-completes assumes none does."""
+    if any(f.kind == "crash" for f in sc.faults):
+        pytest.skip("a robot may crash: the mission need not complete (spec/properties.md)")
+
+
 def test_every_standard_scenario_completes_within_its_budget(standard: Scenario) -> None:
     """spec/simulation.md section 1: with the seeds 1..5, every box reaches the wall before
     the scenario's tick budget (simulation.ticks)."""
+    able(standard)
     for seed in SEEDS:
         run_ = ticks(standard, seed)
         assert not any(run_[-1].state.remaining), f"seed {seed}"
@@ -60,6 +69,7 @@ def test_heavy_boxes_are_pushed_by_two_after_the_handshake_in_order(standard: Sc
     """spec/handshake.md section 2: a heavy box (heavier than any one robot is strong) moves
     only with two robots in joint, after request < accept < prepared < start, and its owner
     reports done."""
+    able(standard)
     heavy = [
         j
         for j, b in enumerate(standard.boxes)

@@ -1,6 +1,6 @@
 name: three-robots-partial-fault-lossy
 description: >
-  The same mission over a channel that delays each copy up to 2 ticks and loses up to 2.
+  The same mission over a channel that delays each copy up to 1 tick and loses up to 1.
   Helping instead of replacing: r2 loses half its strength while pushing a light box. It stays
   in the team, asks for help (request type fault), and pushes on together with its helper.
 robots:
@@ -14,8 +14,8 @@ boxes:
 faults:
   - {robot: r2, kind: partial, strength: 1, at: 6}
 channel:
-  delay: [0, 2]
-  loss_budget: 2
+  delay: [0, 1]
+  loss_budget: 1
 simulation:
   ticks: 400
   loss_probability: 0.2

@@ -1,7 +1,7 @@
 name: two-robots-one-heavy
 description: >
   The smallest team that needs help: two equal robots and one box neither can push alone.
-  Both pick the box, both find it heavy, the higher id yields and helps the lower one.
+  Both pick the box, both find it heavy, and the higher id helps the lower one (D29).
 robots:
   - {id: r0, strength: 2}
   - {id: r1, strength: 2}
