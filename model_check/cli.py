@@ -1,23 +1,53 @@
 """The ``help-alliance`` command line (README.md, section "Command line").
 
-Exit codes: 0 success (the mission completed), 1 the run ended without completing the mission,
-2 bad input (a scenario, a flag, an output path); errors are one line on stderr, no traceback.
+Exit codes: ``simulate``: 0 the mission completed, 1 it did not within the tick budget;
+``check``: 0 every property holds, 1 a property is violated, 2 a bound was hit; ``replay``:
+0 every step confirmed, 1 the trace leaves the model. 2 is also bad input (a scenario, a
+trace, a flag, an output path): one line on stderr, no traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import os
 import sys
 from pathlib import Path
 
-from reference.model import initial
-from reference.scenario import ScenarioError, load_scenario
+from model_check import bench
+from model_check.check import HOLDS, UNKNOWN, VIOLATED, Verdict, check
+from model_check.counterexample import (
+    TraceError,
+    confirm,
+    load_trace,
+    print_path,
+    trace_path,
+    write_counterexample,
+)
+from model_check.explore import Bounds, Graph
+from model_check.properties import BY_NAME, CATALOGUE
+from reference.model import MUTANTS, initial
+from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import run, timeline
-from reference.trace import trace_to_itf, write_json
+from reference.trace import choice_from_itf, state_from_itf, trace_to_itf, write_json
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
+CHECKED = (
+    "two-robots-one-heavy",
+    "two-robots-one-heavy-lossy",
+    "two-robots-two-heavy",
+    "two-robots-two-heavy-lossy",
+    "two-robots-one-heavy-crash",
+    "two-robots-urgent-help",
+    "three-robots-one-heavy",
+    "three-robots-partial-fault",
+    "four-robots-two-heavy",
+)
+"""The standard scenarios ``check`` explores by default: every one whose state space this
+explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios have
+millions of states (per-receiver delays multiply); name them to check them under bounds."""
 
 
 class UsageError(Exception):
@@ -39,6 +69,16 @@ def _seed(text: str) -> int:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, found {text}")
+    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -63,6 +103,36 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--ticks", type=_positive, help="tick budget (default: the scenario's)")
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
     sim.add_argument("--quiet", action="store_true", help="print only the outcome")
+    chk = sub.add_parser(
+        "check",
+        help="explore scenarios exhaustively and judge every property",
+        description="Explore each scenario breadth-first and say for each property: holds "
+        "(exhaustively), violated (with a shortest counterexample written to --out), or "
+        "unknown (which bound was hit).",
+    )
+    chk.add_argument("scenario", nargs="*", help="scenario YAML files (default: the standard set)")
+    chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
+    chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
+    chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    chk.add_argument("--max-states", type=_positive, metavar="N")
+    chk.add_argument("--max-depth", type=_positive, metavar="N")
+    chk.add_argument("--max-seconds", type=_seconds, metavar="S")
+    chk.add_argument("--max-memory", type=_positive, metavar="MIB", help="resident size bound")
+    chk.add_argument("--progress", action="store_true", help="report progress on stderr")
+    chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
+    chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
+    chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
+    chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+    rep_ = sub.add_parser(
+        "replay",
+        help="run a trace back through the model and confirm each step",
+        description="Read an ITF trace, replay every recorded choice through the model, and "
+        "confirm that each step reaches the recorded state (and that a lasso closes).",
+    )
+    rep_.add_argument("trace", help="an .itf.json trace")
+    rep_.add_argument("--scenario", help="the scenario (default: the one the trace names)")
+    rep_.add_argument("--quiet", action="store_true", help="do not print the steps")
+    bench.add_parser(sub)
     return parser
 
 
@@ -96,11 +166,127 @@ def _simulate(args: argparse.Namespace) -> int:
     return 1
 
 
+def _progress(graph: Graph, queue: int) -> None:
+    rate = graph.states / graph.seconds if graph.seconds else 0.0
+    print(
+        f"  ... {graph.states} distinct states, {queue} queued, depth {graph.max_depth}, "
+        f"{rate:.0f} states/s, {graph.peak_rss_mib:.0f} MiB",
+        file=sys.stderr,
+    )
+
+
+def _check(args: argparse.Namespace) -> int:
+    if args.list_properties:
+        for p in CATALOGUE:
+            print(f"{p.name:36} {p.kind:11} {p.section:22} {p.summary}")
+        return 0
+    if args.list_mutants:
+        for name, what in MUTANTS.items():
+            print(f"{name:22} {what}")
+        return 0
+    if args.mutant is not None and args.mutant not in MUTANTS:
+        raise UsageError(f"--mutant {args.mutant}: expected one of {', '.join(MUTANTS)}")
+    names = args.property or [p.name for p in CATALOGUE]
+    unknown = [n for n in names if n not in BY_NAME]
+    if unknown:
+        raise UsageError(
+            f"--property {unknown[0]}: expected one of {', '.join(BY_NAME)} (--list-properties)"
+        )
+    props = [BY_NAME[n] for n in names]
+    files = args.scenario or [str(SCENARIOS / f"{name}.yaml") for name in CHECKED]
+    scenarios = [load_scenario(f) for f in files]  # every scenario loads before any runs
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {args.out}: expected a folder, found a file")
+    bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
+    watch = _progress if args.progress or sys.stderr.isatty() else None
+    rows: list[dict[str, object]] = []
+    statuses: list[str] = []
+    for file, scenario in zip(files, scenarios, strict=True):
+        if args.mutant:
+            scenario = dataclasses.replace(scenario, mutant=args.mutant)
+        graph, verdicts = check(scenario, props, bounds, watch)
+        how = "exhaustive" if graph.complete else f"stopped: {graph.stopped}"
+        if not args.json:
+            print(
+                f"{scenario.name}{' [' + args.mutant + ']' if args.mutant else ''}: "
+                f"{graph.states} states, {graph.transitions} transitions, "
+                f"{graph.seconds:.1f} s, {how}"
+            )
+        for v in verdicts:
+            statuses.append(v.status)
+            row = _report(args, file, scenario, graph, v, out)
+            rows.append(row)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    if VIOLATED in statuses:
+        return 1
+    return 2 if UNKNOWN in statuses else 0
+
+
+def _report(
+    args: argparse.Namespace, file: str, scenario: Scenario, graph: Graph, v: Verdict, out: Path
+) -> dict[str, object]:
+    row: dict[str, object] = {
+        "scenario": scenario.name,
+        "mutant": scenario.mutant,
+        "property": v.prop.name,
+        "kind": v.prop.kind,
+        "verdict": v.status,
+        "detail": v.detail,
+        "states": graph.states,
+        "transitions": graph.transitions,
+        "seconds": round(graph.seconds, 3),
+        "exhaustive": graph.complete,
+    }
+    if v.status == VIOLATED and v.counterexample is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        path = trace_path(out, scenario, v.prop.name)
+        states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
+        loop = v.counterexample.loop
+        row["counterexample"] = str(path)
+        row["steps"] = len(steps) + (1 if loop is not None else 0)
+        row["loop"] = loop
+    if not args.json:
+        mark = {HOLDS: "holds", VIOLATED: "VIOLATED", UNKNOWN: "unknown"}.get(v.status, v.status)
+        print(f"  {v.prop.name:36} {v.prop.kind:11} {mark:9} {v.detail}")
+        if "counterexample" in row:
+            lasso = "" if row["loop"] is None else f", loops back to state {row['loop']}"
+            print(f"    counterexample: {row['counterexample']} ({row['steps']} steps{lasso})")
+            if not args.quiet:
+                for line in print_path(scenario, states, steps):
+                    print("    " + line)
+    return row
+
+
+def _replay(args: argparse.Namespace) -> int:
+    scenario, trace = load_trace(args.trace, args.scenario)
+    problems = confirm(scenario, trace, args.trace)
+    states = trace["states"]
+    if not args.quiet and not problems:
+        model_states = [state_from_itf(scenario, r) for r in states]
+        steps = [choice_from_itf(r["#meta"]["choice"]) for r in states[1:]]
+        print("\n".join(print_path(scenario, model_states, steps)))
+    if problems:
+        print(f"{args.trace}: diverges: {problems[0]}")
+        return 1
+    loop = trace.get("loop")
+    closes = "" if loop is None else f", and the loop back to state {loop}"
+    print(f"{args.trace}: confirmed: {len(states) - 1} steps{closes} (scenario {scenario.name})")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    commands = {
+        "simulate": _simulate,
+        "check": _check,
+        "replay": _replay,
+        "bench": bench.run_bench,
+    }
     try:
-        return _simulate(args)
-    except (ScenarioError, UsageError) as e:
+        return commands[args.command](args)
+    except (ScenarioError, UsageError, TraceError) as e:
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:

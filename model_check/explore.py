@@ -157,6 +157,8 @@ def explore(
                     break
                 if progress is not None and time.monotonic() >= next_report:
                     next_report = time.monotonic() + 2.0
+                    graph.seconds = time.monotonic() - started
+                    graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
                     progress(graph, len(queue))
             if stop is not None and stop():
                 graph.stopped = "decided"
