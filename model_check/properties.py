@@ -209,6 +209,15 @@ def handshake_in_order(sc: Scenario, s: State, choice: Choice, s2: State) -> boo
     return True
 
 
+def joint_push_held(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    """A pair pushing a box jointly is still that pair one tick later, or the box is done."""
+    for j in range(sc.m):
+        held = shared(sc, s2, j) and sorted(pushers(sc, s, j)) == sorted(pushers(sc, s2, j))
+        if shared(sc, s, j) and s2.remaining[j] and not choice.faults and not held:
+            return False
+    return True
+
+
 def mission_done(sc: Scenario, s: State) -> tuple[bool, ...]:
     return (not any(s.remaining),)
 
@@ -281,6 +290,15 @@ CATALOGUE: tuple[Property, ...] = (
         "handshake.md 2",
         "request, accept, prepared, start, joint push: each step only after the one before",
         step=handshake_in_order,
+    ),
+    Property(
+        "joint-push-held",
+        "step",
+        "handshake.md 2",
+        "a pair that pushes a box jointly keeps pushing it until it is at the wall",
+        "no crash; every box stays movable under the partial faults",
+        applies=team_able,
+        step=joint_push_held,
     ),
     Property(
         "no-deadlock",

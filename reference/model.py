@@ -754,6 +754,8 @@ def _sense(
     """A pusher sees whether its box moved and whether it reached the wall (D1, D14)."""
     box, k = slot_task(scenario, r.behaviour)
     if remaining[box] == 0:
+        # The task is over: what this robot said for it in this tick is withdrawn (D19, D20).
+        outbox[:] = [msg for msg in outbox if msg.sender != i]
         if k == NONE:
             outbox.append(Message(DONE, i, box))
         outbox.append(Message(READY, i))
