@@ -1,12 +1,449 @@
-"""Temporary: the benchmark module is being written (replace this whole file)."""
+"""``help-alliance bench``: how fast and how far the explorer gets, against the issue's targets.
+
+Each configuration ("rung") is explored once with a time limit and reported as one row:
+distinct states, transitions, rates, peak resident memory and the resident memory the rung
+added per stored state. The rungs are the standard scenarios, then a ladder of scenarios built
+in code from small to large, so the table shows where the explorer stops keeping up. The run
+ends with a comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the
+largest exhaustive graph, and one verdict line per target.
+
+Everything runs in this process. Between rungs the previous graph is freed and collected, so
+the memory a rung adds is its own; its full states in the BFS queue count too, because memory
+they leave behind stays resident while the graph lives.
+"""
+
+from __future__ import annotations
 
 import argparse
+import gc
+import json
+import os
+import platform
+import signal
+import statistics
+import sys
+import threading
+import time
+from array import array
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from types import FrameType
+from typing import TextIO, TypeVar
+
+import networkx as nx
+
+import model_check
+from model_check.explore import Bounds, Graph, explore, rss_mib
+from model_check.liveness import cyclic_nodes
+from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
+
+T = TypeVar("T")
+
+SCENARIOS = Path(model_check.__file__).resolve().parent.parent / "spec" / "scenarios"
+
+TARGET_RATE = 50_000  # distinct states per second on the larger rungs
+TARGET_BYTES = 200  # bytes of resident memory per stored state
+TARGET_STATES = 10_000_000  # states of one exhaustive rung
+LARGE = 100_000  # states from which a rung counts as larger: start-up no longer dominates it
+
+LADDER_ROBOTS = range(2, 5)
+LADDER_BOXES = range(1, 5)
+LADDER_DELAYS = range(3)  # delay [0, d]
+LADDER_LOSSES = range(2)
+
+SKIPPED = "skipped: smaller rung hit the limit"
+EXHAUSTIVE = "exhaustive"
+SCC_REPEATS = 3
+# The explorer looks at the clock every 256 expansions, and one expansion of a large rung can
+# take minutes (its choices multiply with the copies in flight); an alarm this much later ends it.
+ALARM_GRACE = 1.0
 
 
-def add_parser(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
-    sub.add_parser("bench", help="benchmark the explorer (being written)")
+@dataclass(frozen=True)
+class Rung:
+    """One configuration to explore; ``family`` is (robots, boxes) for a ladder rung."""
+
+    kind: str  # "standard" or "ladder"
+    scenario: Scenario
+    family: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the table; the measured fields are None for a skipped rung."""
+
+    name: str
+    kind: str
+    robots: int
+    boxes: int
+    delay_max: int
+    loss_budget: int
+    status: str
+    states: int | None = None
+    transitions: int | None = None
+    seconds: float | None = None
+    states_per_second: float | None = None
+    transitions_per_second: float | None = None
+    peak_rss_mib: float | None = None
+    bytes_per_state: float | None = None  # None also when the rung added no resident memory
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register ``bench``; the caller dispatches to :func:`run_bench`."""
+    bench = sub.add_parser(
+        "bench",
+        help="time the explorer on standard and generated scenarios",
+        description="Explore the standard scenarios and a ladder of generated ones, each with a "
+        "time limit; print states, rates and memory per rung, an SCC timing comparison "
+        "and the issue's targets as reached or not.",
+    )
+    bench.add_argument(
+        "--rung-seconds",
+        type=_positive_float,
+        default=20.0,
+        metavar="S",
+        help="time limit of one rung (default 20)",
+    )
+    bench.add_argument(
+        "--max-rungs", type=_positive_int, metavar="N", help="run only the first N rungs"
+    )
+    bench.add_argument(
+        "--only", choices=("standard", "ladder"), help="run only these rungs (default both)"
+    )
+    bench.add_argument(
+        "--json",
+        action="store_true",
+        help="print the rows as a JSON list on stdout (the rest goes to stderr)",
+    )
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    print("bench: not written yet")
-    return 2
+    """Run the rungs, print as they finish, then the SCC comparison and the targets.
+
+    Exit code 0, or 130 after Ctrl-C (with the rows finished so far). With ``--json`` the
+    human-readable report goes to stderr so that stdout is exactly one JSON document.
+    """
+    out = sys.stderr if args.json else sys.stdout
+    rungs = []
+    if args.only in (None, "standard"):
+        rungs += standard_rungs()
+    if args.only in (None, "ladder"):
+        rungs += ladder_rungs()
+    if args.max_rungs is not None:
+        rungs = rungs[: args.max_rungs]
+    rows: list[Row] = []
+    print(
+        f"help-alliance bench: {os.cpu_count()} CPUs, Python {platform.python_version()}"
+        f" ({platform.python_implementation()}), {platform.system()} {platform.machine()};"
+        f" {args.rung_seconds:g} s per rung",
+        file=out,
+    )
+    print(
+        f"targets: >= {TARGET_RATE} distinct states/s on the larger rungs (>= {LARGE} states),"
+        f" <= {TARGET_BYTES} bytes per stored state, a {TARGET_STATES}-state rung finished",
+        file=out,
+    )
+    width = max([len("rung"), *(len(r.scenario.name) for r in rungs)])
+    print(_header(width), file=out, flush=True)
+    try:
+        hit: dict[tuple[int, int], list[tuple[int, int]]] = {}  # family -> (delay, loss)
+        largest: tuple[int, Rung] | None = None  # the largest exhaustive rung so far
+        for rung in rungs:
+            ch = rung.scenario.channel
+            done = hit.setdefault(rung.family, []) if rung.family is not None else []
+            if any(ch.delay_max >= d and ch.loss_budget >= k for d, k in done):
+                row = _row(rung, SKIPPED)
+            else:
+                row = _measure(rung, args.rung_seconds)
+                if row.status != EXHAUSTIVE:
+                    done.append((ch.delay_max, ch.loss_budget))
+                elif largest is None or (row.states or 0) > largest[0]:
+                    largest = (row.states or 0, rung)
+            rows.append(row)
+            print(_format(row, width), file=out, flush=True)
+        print(file=out)
+        if largest is None:
+            print("SCC timing: no rung was explored exhaustively", file=out)
+        else:
+            for line in _compare_scc(largest[1].scenario):
+                print(line, file=out)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: {len(rows)} of {len(rungs)} rungs done", file=out)
+        _finish(rows, args.json, out)
+        return 130
+    _finish(rows, args.json, out)
+    return 0
+
+
+def standard_rungs() -> list[Rung]:
+    """The standard scenarios of spec/scenarios, in file name order."""
+    return [Rung("standard", load_scenario(p)) for p in sorted(SCENARIOS.glob("*.yaml"))]
+
+
+def ladder_scenario(robots: int, boxes: int, delay: int, loss: int) -> Scenario:
+    """A generated scenario: ``robots`` robots of strength 2 (the last of three or more has 3,
+    so teams are not all alike yet every pair of a heavy box still needs a helper for some
+    robot), ``boxes`` boxes at distance 2 alternating heavy (3) and light (2), heavy first so
+    that even one box needs help; a channel with delay [0, ``delay``] and ``loss`` losses.
+
+    Valid by construction for the loader's rules: the default tau (8) is at least
+    max(broadcast_period, request_period) + delay + 1 for delay <= 5, and two robots of
+    strength 2 move a heavy box.
+    """
+    team = tuple(Robot(f"r{i}", 3 if robots >= 3 and i == robots - 1 else 2) for i in range(robots))
+    load = tuple(Box(f"b{j}", 3 if j % 2 == 0 else 2, 2) for j in range(boxes))
+    name = f"ladder-r{robots}-b{boxes}-d{delay}-l{loss}"
+    return Scenario(name, team, load, Channel(0, delay, loss))
+
+
+def ladder_rungs() -> list[Rung]:
+    """Every ladder rung, from small to large: robots, then boxes, then delay, then loss."""
+    return [
+        Rung("ladder", ladder_scenario(n, m, d, k), (n, m))
+        for n in LADDER_ROBOTS
+        for m in LADDER_BOXES
+        for d in LADDER_DELAYS
+        for k in LADDER_LOSSES
+    ]
+
+
+# --- measuring ----------------------------------------------------------------------------
+
+
+class _Alarm:
+    """Whether the rung's alarm went off (as opposed to a Ctrl-C from the user)."""
+
+    rang = False
+
+
+@contextmanager
+def _alarm(seconds: float) -> Iterator[_Alarm]:
+    """Raise KeyboardInterrupt after ``seconds``, which the explorer takes as the end of its run.
+
+    Only the main thread receives signals; elsewhere (or without SIGALRM) the explorer's own
+    time bound is all there is.
+    """
+    alarm = _Alarm()
+    if (
+        not hasattr(signal, "setitimer")
+        or threading.current_thread() is not threading.main_thread()
+    ):
+        yield alarm
+        return
+
+    def ring(signum: int, frame: FrameType | None) -> None:
+        alarm.rang = True
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield alarm
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _measure(rung: Rung, seconds: float) -> Row:
+    """Explore one rung; a Ctrl-C during it propagates (its partial row is not a result)."""
+    gc.collect()
+    before = rss_mib()
+    with _alarm(seconds + ALARM_GRACE) as alarm:
+        graph = explore(rung.scenario, Bounds(max_seconds=seconds))
+    if alarm.rang:
+        status = "max-seconds"  # the explorer took the alarm for a Ctrl-C: "interrupted"
+    elif graph.stopped == "interrupted":
+        raise KeyboardInterrupt
+    else:
+        status = graph.stopped or EXHAUSTIVE
+    gc.collect()
+    grown = (rss_mib() - before) * 2**20
+    elapsed = max(graph.seconds, 1e-9)
+    return replace(
+        _row(rung, status),
+        states=graph.states,
+        transitions=graph.transitions,
+        seconds=graph.seconds,
+        states_per_second=graph.states / elapsed,
+        transitions_per_second=graph.transitions / elapsed,
+        peak_rss_mib=graph.peak_rss_mib,
+        bytes_per_state=grown / graph.states if grown > 0 else None,
+    )
+
+
+def _row(rung: Rung, status: str) -> Row:
+    """The row of ``rung`` without measurements (what a skipped rung shows)."""
+    sc = rung.scenario
+    return Row(sc.name, rung.kind, sc.n, sc.m, sc.channel.delay_max, sc.channel.loss_budget, status)
+
+
+def _compare_scc(scenario: Scenario) -> list[str]:
+    """Time ``cyclic_nodes`` against networkx on ``scenario``'s (exhaustive) graph.
+
+    The graph is explored again rather than kept from its rung, so that no rung's memory
+    figures include another rung's graph. Each timing is the median of a few runs.
+    """
+    graph = explore(scenario)
+    if graph.stopped == "interrupted":
+        raise KeyboardInterrupt
+    label = array("b", bytes(graph.states))  # all zeros: the whole graph
+    ours, on_cycle = _median_time(lambda: cyclic_nodes(graph, label))
+    build, digraph = _median_time(lambda: _digraph(graph))
+    scc, components = _median_time(lambda: list(nx.strongly_connected_components(digraph)))
+    theirs = bytearray(graph.states)
+    for component in components:
+        if len(component) > 1 or any(digraph.has_edge(u, u) for u in component):
+            for u in component:
+                theirs[u] = 1
+    agree = "yes" if theirs == on_cycle else "NO"
+    return [
+        f"SCC timing on {scenario.name} ({graph.states} states, {graph.transitions} transitions;"
+        f" medians of {SCC_REPEATS}):",
+        f"  liveness.cyclic_nodes (iterative Tarjan on the arrays)  {ours:9.4f} s",
+        f"  networkx: build DiGraph {build:.4f} s + strongly_connected_components {scc:.4f} s"
+        f" = {build + scc:.4f} s",
+        f"  ratio cyclic_nodes / networkx: {ours / max(scc, 1e-9):.2f}x the SCC alone,"
+        f" {ours / max(build + scc, 1e-9):.2f}x build + SCC; same cyclic nodes: {agree}",
+    ]
+
+
+def _digraph(graph: Graph) -> nx.DiGraph:
+    digraph = nx.DiGraph()
+    digraph.add_nodes_from(range(graph.states))
+    digraph.add_edges_from((u, v) for u in range(graph.expanded) for v in graph.successors(u))
+    return digraph
+
+
+def _median_time(run: Callable[[], T]) -> tuple[float, T]:
+    times = []
+    for _ in range(SCC_REPEATS):
+        started = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - started)
+    return statistics.median(times), result
+
+
+# --- output -------------------------------------------------------------------------------
+
+_COLUMNS = (  # title, width
+    ("robots", 6),
+    ("boxes", 5),
+    ("delay", 5),
+    ("loss", 4),
+    ("states", 10),
+    ("transitions", 11),
+    ("seconds", 8),
+    ("states/s", 8),
+    ("trans/s", 8),
+    ("peak MiB", 8),
+    ("B/state", 8),
+)
+
+
+def _header(width: int) -> str:
+    cells = " ".join(f"{title:>{w}}" for title, w in _COLUMNS)
+    return f"{'rung':<{width}} {cells}  status"
+
+
+def _format(row: Row, width: int) -> str:
+    values = (
+        row.robots,
+        row.boxes,
+        row.delay_max,
+        row.loss_budget,
+        row.states,
+        row.transitions,
+        None if row.seconds is None else f"{row.seconds:.2f}",
+        _whole(row.states_per_second),
+        _whole(row.transitions_per_second),
+        None if row.peak_rss_mib is None else f"{row.peak_rss_mib:.1f}",
+        _whole(row.bytes_per_state),
+    )
+    cells = " ".join(
+        f"{'-' if v is None else v:>{w}}" for v, (_, w) in zip(values, _COLUMNS, strict=True)
+    )
+    return f"{row.name:<{width}} {cells}  {row.status}"
+
+
+def _whole(x: float | None) -> int | None:
+    return None if x is None else round(x)
+
+
+def _finish(rows: list[Row], as_json: bool, out: TextIO) -> None:
+    for line in _targets(rows):
+        print(line, file=out)
+    if as_json:
+        json.dump([asdict(r) for r in rows], sys.stdout, indent=2)
+        print()
+
+
+def _targets(rows: list[Row]) -> list[str]:
+    """One line per target of the issue: reached or not, with the measured numbers."""
+    large = [r for r in rows if (r.states or 0) >= LARGE]
+    lines = []
+    if large:
+        rates = [r.states_per_second or 0.0 for r in large]
+        best = max(large, key=lambda r: r.states_per_second or 0.0)
+        median = statistics.median(rates)
+        verdict = _reached(median >= TARGET_RATE)
+        lines.append(
+            f"target >= {TARGET_RATE} states/s on the larger rungs: {verdict}"
+            f" (median {median:.0f} over {len(large)} rungs, best {max(rates):.0f} on {best.name})"
+        )
+    else:
+        lines.append(
+            f"target >= {TARGET_RATE} states/s: not reached (no rung got to {LARGE} states)"
+        )
+    sizes = [(r.bytes_per_state, r.name) for r in large if r.bytes_per_state is not None]
+    if sizes:
+        median = statistics.median(b for b, _ in sizes)
+        least, name = min(sizes)
+        lines.append(
+            f"target <= {TARGET_BYTES} bytes per stored state: {_reached(median <= TARGET_BYTES)}"
+            f" (median {median:.0f} over {len(sizes)} larger rungs, least {least:.0f} on {name})"
+        )
+    else:
+        lines.append(
+            f"target <= {TARGET_BYTES} bytes per stored state: not reached"
+            f" (no rung got to {LARGE} states)"
+        )
+    finished = [r for r in rows if r.status == EXHAUSTIVE]
+    explored = [r for r in rows if r.states is not None]
+    text = f"target a {TARGET_STATES}-state rung finished: "
+    if finished:
+        top = max(finished, key=lambda r: r.states or 0)
+        text += _reached((top.states or 0) >= TARGET_STATES)
+        text += f" (largest exhaustive rung {top.name}, {top.states} states"
+    else:
+        text += "not reached (no exhaustive rung"
+    if explored:
+        most = max(explored, key=lambda r: r.states or 0)
+        text += f"; most states in one rung {most.states}, {most.name}, {most.status}"
+    lines.append(text + ")")
+    return lines
+
+
+def _reached(ok: bool) -> str:
+    return "reached" if ok else "not reached"
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, found {text}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, found {value}")
+    return value

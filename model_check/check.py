@@ -13,10 +13,10 @@ from array import array
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from model_check.explore import Bounds, Graph, explore
+from model_check.explore import Bounds, Graph, Successor, explore
 from model_check.liveness import Lasso, find_lasso
 from model_check.properties import Property
-from reference.model import IDLE, Choice, State, initial, is_terminal
+from reference.model import IDLE, State, initial, is_terminal
 from reference.scenario import Scenario
 
 HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = "holds", "violated", "unknown", "n/a"
@@ -62,18 +62,23 @@ def check(
         if p.name not in found:
             found[p.name] = Verdict(p, VIOLATED, detail, Lasso(path, []))
 
-    def visit(
-        graph: Graph, u: int, state: State, succ: list[tuple[int, Choice, State, int]]
-    ) -> None:
+    for p in safety:  # the initial state; every other state is judged when first found
+        if p.state is not None and not p.state(scenario, s0):
+            violated(p, [], "state 0 breaks it")
+
+    def visit(graph: Graph, u: int, state: State, succ: list[Successor]) -> None:
         path: list[int] | None = None
         for p in safety:
             if p.name in found:
                 continue
-            if p.state is not None and not p.state(scenario, state):
-                path = path if path is not None else graph.path(u)
-                violated(p, path, f"state {len(path)} breaks it")
+            if p.state is not None:
+                for _, _, nxt, v, new in succ:
+                    if new and not p.state(scenario, nxt):
+                        at = graph.path(v)
+                        violated(p, at, f"state {len(at)} breaks it")
+                        break
             elif p.step is not None:
-                for k, choice, nxt, _ in succ:
+                for k, choice, nxt, _, _ in succ:
                     if not p.step(scenario, state, choice, nxt):
                         path = path if path is not None else graph.path(u)
                         violated(p, [*path, k], f"step {len(path) + 1} breaks it")

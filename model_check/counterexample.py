@@ -28,6 +28,23 @@ from reference.trace import (
     write_json,
 )
 
+ROOT = Path(__file__).resolve().parent.parent
+"""The repository: scenario files under it are named relative to it in traces."""
+
+
+def portable(scenario_file: str) -> str:
+    """``scenario_file`` relative to the repository when inside it, so a trace written in one
+    checkout is byte-identical to the one written in another."""
+    path = Path(scenario_file).resolve()
+    return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else scenario_file
+
+
+def locate(scenario_file: str) -> str:
+    """A scenario file named in a trace: as given, else relative to the repository."""
+    if Path(scenario_file).exists() or Path(scenario_file).is_absolute():
+        return scenario_file
+    return str(ROOT / scenario_file)
+
 
 class TraceError(ValueError):
     """A trace file that cannot be read as a trace of this model (exit 2)."""
@@ -52,7 +69,7 @@ def write_counterexample(
     trace = trace_to_itf(scenario, states, steps, source="help-alliance check", loop=lasso.loop)
     trace["#meta"].update(
         {
-            "scenario-file": scenario_file,
+            "scenario-file": portable(scenario_file),
             "mutant": scenario.mutant,
             "property": prop,
             "choice-indices": lasso.stem + lasso.cycle,
@@ -94,7 +111,7 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
     if not isinstance(source, str):
         raise TraceError(f"{path}: #meta names no scenario-file: give --scenario")
     try:
-        scenario = load_scenario(source)
+        scenario = load_scenario(source if scenario_file else locate(source))
     except ScenarioError as e:
         raise TraceError(f"{path}: its scenario does not load: {e}") from None
     mutant = meta.get("mutant", "")

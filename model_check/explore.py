@@ -24,8 +24,10 @@ from dataclasses import dataclass, field
 from reference.model import Choice, Memo, State, choices, initial, is_terminal, step
 from reference.scenario import Scenario
 
-Visit = Callable[["Graph", int, State, list[tuple[int, Choice, State, int]]], None]
-"""Called once per expanded state: (graph, id, state, [(choice index, choice, next, id)])."""
+Successor = tuple[int, Choice, State, int, bool]
+"""(choice index, choice, next state, its id, whether this step found it first)."""
+Visit = Callable[["Graph", int, State, list[Successor]], None]
+"""Called once per expanded state: (graph, its id, the state, its successors)."""
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,9 @@ def explore(
     next_report = started + 2.0
     try:
         while queue:
+            if bounds.max_states is not None and graph.states >= bounds.max_states:
+                graph.stopped = "max-states"  # and states are left to expand
+                break
             if graph.expanded >= next_check:
                 next_check = graph.expanded + 256
                 reason = _bound_hit(graph, bounds, started)
@@ -172,7 +177,7 @@ def explore(
             ):
                 graph.stopped = "max-depth"  # BFS: every shallower state is expanded
                 break
-            found: list[tuple[int, Choice, State, int]] = []
+            found: list[Successor] = []
             memo: Memo = {}
             for k, choice in enumerate(choices(scenario, state)):
                 nxt = step(scenario, state, choice, memo=memo)
@@ -180,7 +185,7 @@ def explore(
                 if is_new:
                     queue.append((v, nxt))
                 graph.succ.append(v)
-                found.append((k, choice, nxt, v))
+                found.append((k, choice, nxt, v, is_new))
             graph.transitions += len(found)
             graph.succ_start.append(len(graph.succ))
             if visit is not None:
@@ -193,8 +198,6 @@ def explore(
 
 
 def _bound_hit(graph: Graph, bounds: Bounds, started: float) -> str | None:
-    if bounds.max_states is not None and graph.states >= bounds.max_states:
-        return "max-states"
     if bounds.max_seconds is not None and time.monotonic() - started >= bounds.max_seconds:
         return "max-seconds"
     if bounds.max_memory_mib is not None:

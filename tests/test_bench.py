@@ -1,0 +1,108 @@
+"""``help-alliance bench`` on a few small rungs: the table, the JSON rows, the ladder's scenarios.
+
+No timing is asserted: the numbers depend on the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+
+import pytest
+
+from model_check.bench import add_parser, ladder_rungs, run_bench
+from reference.scenario import Scenario, parse_scenario
+
+FIELDS = {
+    "name",
+    "kind",
+    "robots",
+    "boxes",
+    "delay_max",
+    "loss_budget",
+    "status",
+    "states",
+    "transitions",
+    "seconds",
+    "states_per_second",
+    "transitions_per_second",
+    "peak_rss_mib",
+    "bytes_per_state",
+}
+
+
+def bench_args(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    return parser.parse_args(["bench", *argv])
+
+
+SMALL = ("--only", "ladder", "--max-rungs", "2", "--rung-seconds", "2")
+
+
+def test_bench_prints_a_table_row_per_rung(capsys: pytest.CaptureFixture[str]) -> None:
+    """The first two ladder rungs are tiny and explored exhaustively, one row each."""
+    assert run_bench(bench_args(*SMALL)) == 0
+    lines = capsys.readouterr().out.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("rung "))
+    assert lines[header].split()[:7] == [
+        "rung",
+        "robots",
+        "boxes",
+        "delay",
+        "loss",
+        "states",
+        "transitions",
+    ]
+    rows = [line.split() for line in lines[header + 1 : header + 3]]
+    assert [r[0] for r in rows] == ["ladder-r2-b1-d0-l0", "ladder-r2-b1-d0-l1"]
+    for r in rows:
+        assert int(r[5]) > 0
+        assert int(r[6]) > 0
+        assert r[-1] == "exhaustive"
+    assert not any(line.startswith("ladder-") for line in lines[header + 3 :])
+    assert sum(line.startswith("target ") for line in lines) == 3
+    assert any("same cyclic nodes: yes" in line for line in lines)
+
+
+def test_bench_json_is_a_list_of_rows(capsys: pytest.CaptureFixture[str]) -> None:
+    """With --json stdout is one JSON document; the human report goes to stderr."""
+    assert run_bench(bench_args(*SMALL, "--json")) == 0
+    captured = capsys.readouterr()
+    rows = json.loads(captured.out)
+    assert [r["name"] for r in rows] == ["ladder-r2-b1-d0-l0", "ladder-r2-b1-d0-l1"]
+    for r in rows:
+        assert set(r) == FIELDS
+        assert r["kind"] == "ladder"
+        assert r["status"] == "exhaustive"
+        assert isinstance(r["states"], int)
+        assert r["states"] > 0
+        assert isinstance(r["transitions"], int)
+        assert r["transitions"] > 0
+    assert "target " in captured.err
+
+
+def _yaml(sc: Scenario) -> str:
+    """The scenario as a YAML document, written out field by field."""
+    robots = "".join(f"  - {{id: {r.name}, strength: {r.strength}}}\n" for r in sc.robots)
+    boxes = "".join(
+        f"  - {{id: {b.name}, weight: {b.weight}, distance: {b.distance},"
+        f" search: [{b.search[0]}, {b.search[1]}]}}\n"
+        for b in sc.boxes
+    )
+    ch = sc.channel
+    return (
+        f"name: {sc.name}\nrobots:\n{robots}boxes:\n{boxes}"
+        f"channel: {{delay: [{ch.delay_min}, {ch.delay_max}], loss_budget: {ch.loss_budget}}}\n"
+    )
+
+
+def test_every_ladder_scenario_passes_the_loader() -> None:
+    """The ladder is built in code, so nothing else checks it against the schema and the
+    semantic rules: written out as YAML, each loads back as exactly the same scenario."""
+    rungs = ladder_rungs()
+    assert len({r.scenario.name for r in rungs}) == len(rungs) == 3 * 4 * 3 * 2
+    for rung in rungs:
+        sc = rung.scenario
+        assert parse_scenario(_yaml(sc), "ladder") == replace(sc, source="ladder")

@@ -1,0 +1,321 @@
+"""The test matrix: property x mutant x standard scenario (spec/checking.md section 4).
+
+EXPECTED writes down, for every standard scenario that ``check`` explores by default (the
+``-lossy`` ones aside, below) and for the model and each mutant, the properties that are
+violated. Everything else must hold (or be n/a by its assumption), except in the rows of
+BOUNDED, whose graphs are too large to finish and where the other verdicts may be unknown.
+From the table the tests assert that every property holds on the model, that every mutant is
+caught by at least one property, and that every property catches at least one mutant.
+
+The ``-lossy`` scenarios take seconds to a minute each per run; the model is checked on them
+(every property holds, exhaustively), not every mutant.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from model_check.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, check
+from model_check.cli import CHECKED, SCENARIOS
+from model_check.counterexample import confirm, load_trace, trace_path, write_counterexample
+from model_check.explore import Bounds
+from model_check.properties import CATALOGUE
+from reference.model import MUTANTS
+from reference.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+TRACES = ROOT / "traces"
+MATRIX_BOUNDS = Bounds(max_states=20000)
+BOUNDED = {
+    ("three-robots-one-heavy", "late-delivery"),
+    ("three-robots-partial-fault", "late-delivery"),
+    ("four-robots-two-heavy", "late-delivery"),
+}
+
+EXPECTED = {
+    "two-robots-one-heavy": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": (),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "two-robots-two-heavy": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (),
+        "parker-suppression": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "two-robots-one-heavy-crash": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": (),
+        "no-help": (),
+        "no-give-up": ("no-deadlock",),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": (),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "two-robots-urgent-help": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (),
+        "parker-suppression": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-help-boost": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "single-help-request": (),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": (),
+        "solo-heavy": (),
+        "late-delivery": (
+            "delivery-within-bound",
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "joint-push-held",
+            "mission-completes",
+        ),
+    },
+    "three-robots-one-heavy": {
+        "": (),
+        "no-impatience-reset": ("help-answered-only-after-reset",),
+        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "three-robots-partial-fault": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "four-robots-two-heavy": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+}
+
+# The counterexamples checked in under traces/: each mutant on the first scenario above that
+# catches it, every property it violates there.
+CHECKED_IN = [
+    (scenario, mutant)
+    for mutant in MUTANTS
+    for scenario in [next(s for s in EXPECTED if EXPECTED[s][mutant])]
+]
+
+
+def _verdicts(scenario_name: str, mutant: str) -> dict[str, str]:
+    sc = dataclasses.replace(load_scenario(SCENARIOS / f"{scenario_name}.yaml"), mutant=mutant)
+    _, verdicts = check(sc, CATALOGUE, MATRIX_BOUNDS)
+    return {v.prop.name: v.status for v in verdicts}
+
+
+ROWS = [(s, m) for s in EXPECTED for m in EXPECTED[s]]
+
+
+@pytest.mark.parametrize(
+    ("scenario", "mutant"), ROWS, ids=[f"{s}[{m or 'model'}]" for s, m in ROWS]
+)
+def test_matrix_row(scenario: str, mutant: str) -> None:
+    """Exactly the expected properties are violated; the others hold (or are n/a)."""
+    got = _verdicts(scenario, mutant)
+    violated = {p for p, status in got.items() if status == VIOLATED}
+    assert violated == set(EXPECTED[scenario][mutant])
+    allowed = {HOLDS, NOT_APPLICABLE} | ({UNKNOWN} if (scenario, mutant) in BOUNDED else set())
+    assert {status for p, status in got.items() if p not in violated} <= allowed
+
+
+def test_every_property_holds_on_the_model_and_bites() -> None:
+    """The model violates nothing; every mutant is caught; every property catches one."""
+    names = {p.name for p in CATALOGUE}
+    assert all(EXPECTED[s][""] == () for s in EXPECTED)
+    for mutant in MUTANTS:
+        assert any(EXPECTED[s][mutant] for s in EXPECTED), f"{mutant} is caught by nothing"
+    caught = {p for s in EXPECTED for m in MUTANTS for p in EXPECTED[s][m]}
+    assert caught == names, f"never violated: {names - caught}"
+    assert set(EXPECTED) == {s for s in CHECKED if not s.endswith("-lossy")}
+
+
+@pytest.mark.parametrize("scenario", [s for s in CHECKED if s.endswith("-lossy")])
+def test_every_property_holds_on_the_lossy_scenarios(scenario: str) -> None:
+    """Delay and loss break no property (exhaustive, no bound)."""
+    sc = load_scenario(SCENARIOS / f"{scenario}.yaml")
+    graph, verdicts = check(sc, CATALOGUE)
+    assert graph.complete
+    assert {v.status for v in verdicts} <= {HOLDS, NOT_APPLICABLE}
+
+
+@pytest.mark.parametrize(("scenario", "mutant"), CHECKED_IN, ids=[m for _, m in CHECKED_IN])
+def test_checked_in_counterexamples_regenerate_identically(
+    scenario: str, mutant: str, tmp_path: Path
+) -> None:
+    """traces/ holds exactly what check writes; each trace replays through the model."""
+    file = f"spec/scenarios/{scenario}.yaml"
+    sc = dataclasses.replace(load_scenario(ROOT / file), mutant=mutant)
+    _, verdicts = check(sc, CATALOGUE, MATRIX_BOUNDS)
+    for v in verdicts:
+        if v.status != VIOLATED:
+            continue
+        assert v.counterexample is not None
+        fresh = trace_path(tmp_path, sc, v.prop.name)
+        write_counterexample(fresh, sc, str(ROOT / file), v.prop.name, v.counterexample)
+        kept = trace_path(TRACES, sc, v.prop.name)
+        assert kept.exists(), (
+            f"missing {kept.name}: run help-alliance check {file} --mutant {mutant} --quiet"
+        )
+        assert kept.read_bytes() == fresh.read_bytes(), (
+            f"{kept.name} differs from what check writes"
+        )
+        replayed, trace = load_trace(str(kept), None)
+        assert confirm(replayed, trace, str(kept)) == []
+
+
+def test_traces_holds_no_stale_counterexample() -> None:
+    expected = set()
+    for scenario, mutant in CHECKED_IN:
+        sc = dataclasses.replace(load_scenario(SCENARIOS / f"{scenario}.yaml"), mutant=mutant)
+        expected |= {trace_path(TRACES, sc, p).name for p in EXPECTED[scenario][mutant]}
+    assert {p.name for p in TRACES.glob("*.itf.json")} == expected
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "model_check", *args], capture_output=True, text=True, check=False
+    )
+
+
+def test_check_exit_codes_and_json(tmp_path: Path) -> None:
+    """README: 0 when every property holds, 1 on a violation, 2 when a bound is hit."""
+    two = str(SCENARIOS / "two-robots-one-heavy.yaml")
+    assert cli("check", two, "--out", str(tmp_path)).returncode == 0
+    done = cli("check", two, "--mutant", "solo-heavy", "--json", "--out", str(tmp_path))
+    assert done.returncode == 1
+    rows = json.loads(done.stdout)
+    row = next(r for r in rows if r["property"] == "heavy-box-never-moves-alone")
+    assert row["verdict"] == "violated"
+    assert Path(row["counterexample"]).exists()
+    bounded = cli("check", two, "--max-states", "10", "--out", str(tmp_path))
+    assert bounded.returncode == 2
+    assert "unknown" in bounded.stdout
+    assert "max-states" in bounded.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("check", "--max-states", "0"), "expected a number >= 1"),
+        (("check", "--max-seconds", "-1"), "expected a number of seconds"),
+        (("check", "--mutant", "nope"), "--mutant nope: expected one of"),
+        (("check", "--property", "nope"), "--property nope: expected one of"),
+        (("check", "/no/such.yaml"), "/no/such.yaml"),
+        (("replay", "/no/such.itf.json"), "/no/such.itf.json"),
+    ],
+)
+def test_bad_check_and_replay_arguments_exit_2(args: tuple[str, ...], needle: str) -> None:
+    done = cli(*args)
+    assert done.returncode == 2
+    assert needle in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_replay_names_the_first_divergence(tmp_path: Path) -> None:
+    """A counterexample edited by one field no longer replays: exit 1, the step and field."""
+    kept = sorted(TRACES.glob("*.itf.json"))[0]
+    trace = json.loads(kept.read_text())
+    box = next(iter(trace["states"][2]["boxes"]))
+    trace["states"][2]["boxes"][box]["remaining"] += 5
+    edited = tmp_path / "edited.itf.json"
+    edited.write_text(json.dumps(trace))
+    done = cli("replay", str(edited), "--quiet")
+    assert done.returncode == 1
+    assert f"step 2: the model reaches another state 2: boxes.{box}.remaining" in done.stdout
+    assert cli("replay", str(kept), "--quiet").returncode == 0
+
+
+def test_listings() -> None:
+    props = cli("check", "--list-properties").stdout
+    assert all(p.name in props for p in CATALOGUE)
+    mutants = cli("check", "--list-mutants").stdout
+    assert all(m in mutants for m in MUTANTS)
