@@ -26,7 +26,7 @@ from model_check.counterexample import (
     write_counterexample,
 )
 from model_check.explore import Bounds, Graph
-from model_check.properties import BY_NAME, CATALOGUE
+from model_check.properties import BY_NAME, CATALOGUE, Property
 from reference.model import MUTANTS, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import run, timeline
@@ -219,9 +219,33 @@ def _check(args: argparse.Namespace) -> int:
             rows.append(row)
     if args.json:
         print(json.dumps(rows, indent=1))
+    else:
+        print("\n".join(_summary(rows, props)))
     if VIOLATED in statuses:
         return 1
     return 2 if UNKNOWN in statuses else 0
+
+
+MARKS = {HOLDS: "+", VIOLATED: "X", UNKNOWN: "?", "n/a": "-"}
+
+
+def _summary(rows: list[dict[str, object]], props: list[Property]) -> list[str]:
+    """The verdict table: one line per scenario, one column per property."""
+    lines = ["", "verdicts (+ holds, X violated, ? unknown, - not applicable):"]
+    for n, p in enumerate(props, 1):
+        lines.append(f"  {n:>2} {p.name}")
+    head = " ".join(f"{n:>2}" for n in range(1, len(props) + 1))
+    lines.append(f"  {'scenario':46} {head}   states  seconds")
+    scenarios: dict[str, list[dict[str, object]]] = {}
+    for row in rows:
+        scenarios.setdefault(
+            f"{row['scenario']}{' [' + str(row['mutant']) + ']' if row['mutant'] else ''}", []
+        ).append(row)
+    for name, group in scenarios.items():
+        marks = " ".join(f"{MARKS[str(r['verdict'])]:>2}" for r in group)
+        first = group[0]
+        lines.append(f"  {name[:46]:46} {marks} {first['states']:>8} {first['seconds']:>8}")
+    return lines
 
 
 def _report(
