@@ -194,6 +194,10 @@ def _check(args: argparse.Namespace) -> int:
         )
     props = [BY_NAME[n] for n in names]
     files = args.scenario or [str(SCENARIOS / f"{name}.yaml") for name in CHECKED]
+    if not args.scenario and not args.json:
+        left = sorted(p.stem for p in SCENARIOS.glob("*.yaml") if p.stem not in CHECKED)
+        print(f"the standard set: {len(files)} scenarios; left out (millions of states, name")
+        print(f"them to check them under bounds): {', '.join(left) or 'none'}")
     scenarios = [load_scenario(f) for f in files]  # every scenario loads before any runs
     out = Path(args.out)
     if out.exists() and not out.is_dir():
