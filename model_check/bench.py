@@ -25,12 +25,11 @@ import sys
 import threading
 import time
 from array import array
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from types import FrameType
-from typing import TextIO, TypeVar
+from typing import Any, TextIO, TypeVar
 
 import networkx as nx
 
@@ -83,7 +82,7 @@ class Row:
     status: str
     states: int | None = None
     transitions: int | None = None
-    seconds: float | None = None
+    seconds: float | None = None  # wall clock of the explore call
     states_per_second: float | None = None
     transitions_per_second: float | None = None
     peak_rss_mib: float | None = None
@@ -148,6 +147,9 @@ def run_bench(args: argparse.Namespace) -> int:
     width = max([len("rung"), *(len(r.scenario.name) for r in rungs)])
     print(_header(width), file=out, flush=True)
     try:
+        # A ladder rung with at least the delay and the loss budget of a rung of its family
+        # that hit the limit has at least as many states (every run of that one is a run of
+        # this one), so it would hit the limit too: it is skipped.
         hit: dict[tuple[int, int], list[tuple[int, int]]] = {}  # family -> (delay, loss)
         largest: tuple[int, Rung] | None = None  # the largest exhaustive rung so far
         for rung in rungs:
@@ -169,6 +171,7 @@ def run_bench(args: argparse.Namespace) -> int:
         else:
             for line in _compare_scc(largest[1].scenario):
                 print(line, file=out)
+        print(file=out)
     except KeyboardInterrupt:
         print(f"\ninterrupted: {len(rows)} of {len(rungs)} rungs done", file=out)
         _finish(rows, args.json, out)
@@ -183,10 +186,10 @@ def standard_rungs() -> list[Rung]:
 
 
 def ladder_scenario(robots: int, boxes: int, delay: int, loss: int) -> Scenario:
-    """A generated scenario: ``robots`` robots of strength 2 (the last of three or more has 3,
-    so teams are not all alike yet every pair of a heavy box still needs a helper for some
-    robot), ``boxes`` boxes at distance 2 alternating heavy (3) and light (2), heavy first so
-    that even one box needs help; a channel with delay [0, ``delay``] and ``loss`` losses.
+    """A generated scenario: ``robots`` robots of strength 2 (in a team of three or more the
+    last has 3, so teams are not all alike while the others still need help with a heavy box),
+    ``boxes`` boxes at distance 2 alternating heavy (3) and light (2), heavy first so that even
+    one box needs help; a channel with delay [0, ``delay``] and ``loss`` losses.
 
     Valid by construction for the loader's rules: the default tau (8) is at least
     max(broadcast_period, request_period) + delay + 1 for delay <= 5, and two robots of
@@ -212,63 +215,85 @@ def ladder_rungs() -> list[Rung]:
 # --- measuring ----------------------------------------------------------------------------
 
 
+_Handler = Callable[[int, FrameType | None], Any] | int | signal.Handlers | None
+
+
 class _Alarm:
-    """Whether the rung's alarm went off (as opposed to a Ctrl-C from the user)."""
+    """Within ``with``, SIGALRM after ``seconds`` raises KeyboardInterrupt, which the explorer
+    takes as the end of its run (``stopped = "interrupted"``); ``rang`` tells it from Ctrl-C.
 
-    rang = False
-
-
-@contextmanager
-def _alarm(seconds: float) -> Iterator[_Alarm]:
-    """Raise KeyboardInterrupt after ``seconds``, which the explorer takes as the end of its run.
-
-    Only the main thread receives signals; elsewhere (or without SIGALRM) the explorer's own
-    time bound is all there is.
+    Only the main thread can set a signal handler; elsewhere (or without SIGALRM) the
+    explorer's own time bound is all there is.
     """
-    alarm = _Alarm()
-    if (
-        not hasattr(signal, "setitimer")
-        or threading.current_thread() is not threading.main_thread()
-    ):
-        yield alarm
-        return
 
-    def ring(signum: int, frame: FrameType | None) -> None:
-        alarm.rang = True
-        raise KeyboardInterrupt
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        self.rang = False
+        self._armed = False
+        self._previous: _Handler = None
 
-    previous = signal.signal(signal.SIGALRM, ring)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield alarm
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    def __enter__(self) -> _Alarm:
+        if hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGALRM, self._ring)
+            self._armed = True
+            signal.setitimer(signal.ITIMER_REAL, self.seconds)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._armed:
+            self._armed = False  # first: a signal that arrives from here on does nothing
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self._previous)
+
+    def _ring(self, signum: int, frame: FrameType | None) -> None:
+        if self._armed:
+            self.rang = True
+            raise KeyboardInterrupt
 
 
 def _measure(rung: Rung, seconds: float) -> Row:
     """Explore one rung; a Ctrl-C during it propagates (its partial row is not a result)."""
     gc.collect()
     before = rss_mib()
-    with _alarm(seconds + ALARM_GRACE) as alarm:
-        graph = explore(rung.scenario, Bounds(max_seconds=seconds))
-    if alarm.rang:
-        status = "max-seconds"  # the explorer took the alarm for a Ctrl-C: "interrupted"
-    elif graph.stopped == "interrupted":
-        raise KeyboardInterrupt
+    # The alarm can also ring just after the explorer's loop has ended on its own (freeing a
+    # large BFS queue takes a while); the exception then escapes the explorer, and with it its
+    # return value: ``keep`` holds on to the graph (one cheap call per expanded state).
+    kept: list[Graph] = []
+
+    def keep(graph: Graph, *_: object) -> None:
+        if not kept:
+            kept.append(graph)
+
+    alarm = _Alarm(seconds + ALARM_GRACE)
+    started = time.monotonic()
+    try:
+        with alarm:
+            graph = explore(rung.scenario, Bounds(max_seconds=seconds), visit=keep)
+    except KeyboardInterrupt:
+        if not (alarm.rang and kept):
+            raise
+        graph = kept[0]
+    elapsed = time.monotonic() - started
+    if graph.stopped == "interrupted":
+        if not alarm.rang:
+            raise KeyboardInterrupt  # a Ctrl-C, which the explorer caught
+        status = "max-seconds"
     else:
         status = graph.stopped or EXHAUSTIVE
+    peak = max(graph.peak_rss_mib, rss_mib())
     gc.collect()
     grown = (rss_mib() - before) * 2**20
-    elapsed = max(graph.seconds, 1e-9)
+    # len(succ), not graph.transitions: the alarm can end a run inside an expansion, whose
+    # successors count among the states, and so among the transitions too.
+    transitions = len(graph.succ)
     return replace(
         _row(rung, status),
         states=graph.states,
-        transitions=graph.transitions,
-        seconds=graph.seconds,
+        transitions=transitions,
+        seconds=elapsed,
         states_per_second=graph.states / elapsed,
-        transitions_per_second=graph.transitions / elapsed,
-        peak_rss_mib=graph.peak_rss_mib,
+        transitions_per_second=transitions / elapsed,
+        peak_rss_mib=peak,
         bytes_per_state=grown / graph.states if grown > 0 else None,
     )
 

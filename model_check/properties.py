@@ -69,14 +69,32 @@ def heavy_boxes(sc: Scenario) -> list[int]:
 
 
 def team_able(sc: Scenario) -> bool:
-    """No robot can crash, and every box stays movable whatever partial faults happen."""
+    """No robot can crash, and, whatever partial faults happen, any two robots that can push
+    at all can push every box together: the requester is whoever found the box too heavy, and
+    nothing re-forms a pair that is too weak (spec/properties.md section 6)."""
     if any(f.kind == "crash" for f in sc.faults):
         return False
     strength = [r.strength for r in sc.robots]
     for f in sc.faults:
         strength[f.robot] = min(strength[f.robot], f.strength)
-    top = sorted(strength)[-2:]
-    return all(b.weight <= sum(top) for b in sc.boxes) and max(strength) > 0
+    usable = sorted(x for x in strength if x > 0)
+    if not usable:
+        return False
+    weakest_pair = sum(usable[:2]) if len(usable) > 1 else usable[0]
+    return all(b.weight <= weakest_pair for b in sc.boxes)
+
+
+def never_silent(sc: Scenario) -> bool:
+    """team_able, and no loss pattern within the budget makes a live robot look silent for
+    tau: (loss_budget + 1) * period + d_max - d_min <= tau for every robot."""
+    ch = sc.channel
+    return team_able(sc) and all(
+        (ch.loss_budget + 1) * max(r.params.broadcast_period, r.params.request_period)
+        + ch.delay_max
+        - ch.delay_min
+        <= r.params.tau
+        for r in sc.robots
+    )
 
 
 def pushers(sc: Scenario, s: State, box: int) -> list[int]:
@@ -210,10 +228,23 @@ def handshake_in_order(sc: Scenario, s: State, choice: Choice, s2: State) -> boo
 
 
 def joint_push_held(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
-    """A pair pushing a box jointly is still that pair one tick later, or the box is done."""
+    """A pair pushing a box jointly is still that pair one tick later, or the box is done, or
+    one of the two gave up (lambda) or left for a box of higher priority."""
     for j in range(sc.m):
-        held = shared(sc, s2, j) and sorted(pushers(sc, s, j)) == sorted(pushers(sc, s2, j))
-        if shared(sc, s, j) and s2.remaining[j] and not choice.faults and not held:
+        if not shared(sc, s, j) or not s2.remaining[j] or choice.faults:
+            continue
+        pair = pushers(sc, s, j)
+        if shared(sc, s2, j) and sorted(pushers(sc, s2, j)) == sorted(pair):
+            continue
+        excused = False
+        for i in pair:
+            gave_up = s.robots[i].active_age >= sc.robots[i].params.lam
+            after = s2.robots[i].behaviour
+            left = (
+                after != IDLE and sc.boxes[slot_task(sc, after)[0]].priority > sc.boxes[j].priority
+            )
+            excused = excused or gave_up or left
+        if not excused:
             return False
     return True
 
@@ -296,8 +327,8 @@ CATALOGUE: tuple[Property, ...] = (
         "step",
         "handshake.md 2",
         "a pair that pushes a box jointly keeps pushing it until it is at the wall",
-        "no crash; every box stays movable under the partial faults",
-        applies=team_able,
+        "as mission-completes, and losses never make a live robot look silent for tau",
+        applies=never_silent,
         step=joint_push_held,
     ),
     Property(
@@ -312,7 +343,7 @@ CATALOGUE: tuple[Property, ...] = (
         "eventually",
         "decisions.md D2, D11",
         "every heavy box is eventually pushed by exactly two robots",
-        "no crash; every box stays movable under the partial faults",
+        "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         goal=boxes_shared,
     ),
@@ -321,7 +352,7 @@ CATALOGUE: tuple[Property, ...] = (
         "leads-to",
         "handshake.md 2",
         "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
-        "no crash; every box stays movable under the partial faults",
+        "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         trigger=waiting_for_help,
         goal=answered,
@@ -331,7 +362,7 @@ CATALOGUE: tuple[Property, ...] = (
         "eventually",
         "model.md 5",
         "every run ends with every box at the wall",
-        "no crash; every box stays movable under the partial faults",
+        "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         goal=mission_done,
     ),

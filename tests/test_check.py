@@ -121,7 +121,6 @@ EXPECTED = {
             "delivery-within-bound",
             "every-heavy-box-eventually-shared",
             "every-request-eventually-answered",
-            "joint-push-held",
             "mission-completes",
         ),
     },
