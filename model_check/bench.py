@@ -34,6 +34,7 @@ from typing import Any, TextIO, TypeVar
 import networkx as nx
 
 import model_check
+from model_check.arguments import positive, seconds
 from model_check.explore import Bounds, Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
@@ -100,14 +101,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     bench.add_argument(
         "--rung-seconds",
-        type=_positive_float,
+        type=seconds,
         default=20.0,
         metavar="S",
         help="time limit of one rung (default 20)",
     )
-    bench.add_argument(
-        "--max-rungs", type=_positive_int, metavar="N", help="run only the first N rungs"
-    )
+    bench.add_argument("--max-rungs", type=positive, metavar="N", help="run only the first N rungs")
     bench.add_argument(
         "--only", choices=("standard", "ladder"), help="run only these rungs (default both)"
     )
@@ -452,23 +451,3 @@ def _targets(rows: list[Row]) -> list[str]:
 
 def _reached(ok: bool) -> str:
     return "reached" if ok else "not reached"
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, found {text}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, found {value}")
-    return value

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from model_check import bench
+from model_check.arguments import positive, seconds, whole_number
 from model_check.check import HOLDS, UNKNOWN, VIOLATED, Verdict, check
 from model_check.counterexample import (
     TraceError,
@@ -54,33 +55,6 @@ class UsageError(Exception):
     """Bad input that is not a scenario: exit 2 with this message."""
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, found {value}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, found {text}")
-    return value
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="help-alliance",
@@ -99,8 +73,8 @@ def _parser() -> argparse.ArgumentParser:
         default=str(DEFAULT_SCENARIO),
         help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(SCENARIOS.parent.parent)})",
     )
-    sim.add_argument("--seed", type=_seed, default=1, help="RNG seed (default 1)")
-    sim.add_argument("--ticks", type=_positive, help="tick budget (default: the scenario's)")
+    sim.add_argument("--seed", type=whole_number, default=1, help="RNG seed (default 1)")
+    sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
     sim.add_argument("--quiet", action="store_true", help="print only the outcome")
     chk = sub.add_parser(
@@ -114,10 +88,10 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
     chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
     chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
-    chk.add_argument("--max-states", type=_positive, metavar="N")
-    chk.add_argument("--max-depth", type=_positive, metavar="N")
-    chk.add_argument("--max-seconds", type=_seconds, metavar="S")
-    chk.add_argument("--max-memory", type=_positive, metavar="MIB", help="resident size bound")
+    chk.add_argument("--max-states", type=positive, metavar="N")
+    chk.add_argument("--max-depth", type=positive, metavar="N")
+    chk.add_argument("--max-seconds", type=seconds, metavar="S")
+    chk.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
     chk.add_argument("--progress", action="store_true", help="report progress on stderr")
     chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
