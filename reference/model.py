@@ -14,6 +14,7 @@ States are nested NamedTuples of ints: immutable, hashable, comparable, and chea
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator
 from typing import NamedTuple
 
 from reference.scenario import FAULT, HEAVY, Params, Scenario
@@ -315,18 +316,41 @@ def choices(scenario: Scenario, state: State) -> list[Choice]:
         if can_lose:
             o.append((idx, 2))
         copy_opts.append(o)
+    copy_choices = list(_copy_combinations(copy_opts, opts.losses_left))
     result = []
     for fs in itertools.product(*fault_opts):
         faults = tuple(f for part in fs for f in part)
         for gs in itertools.product(*found_opts):
             found = tuple(i for part in gs for i in part)
-            for cs in itertools.product(*copy_opts):
-                lose = tuple(idx for idx, what in cs if what == 2)
-                if len(lose) > opts.losses_left:
-                    continue
-                deliver = tuple(idx for idx, what in cs if what == 0)
+            for deliver, lose in copy_choices:
                 result.append(Choice(faults, found, deliver, lose))
     return result
+
+
+def _copy_combinations(
+    copy_opts: list[list[tuple[int, int]]], budget: int
+) -> Iterator[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """(deliver, lose) of every combination of copy options with at most ``budget`` losses,
+    in odometer order (the last copy fastest): the order of ``itertools.product`` with the
+    over-budget combinations left out, but never generated, so a state with many copies in
+    flight and a small budget costs what it has, not 3**copies."""
+    picks: list[tuple[int, int]] = []
+
+    def extend(k: int, losses: int) -> Iterator[tuple[tuple[int, ...], tuple[int, ...]]]:
+        if k == len(copy_opts):
+            yield (
+                tuple(idx for idx, what in picks if what == 0),
+                tuple(idx for idx, what in picks if what == 2),
+            )
+            return
+        for idx, what in copy_opts[k]:
+            if what == 2 and losses == budget:
+                continue
+            picks.append((idx, what))
+            yield from extend(k + 1, losses + (what == 2))
+            picks.pop()
+
+    return extend(0, 0)
 
 
 def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
