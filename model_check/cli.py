@@ -189,7 +189,7 @@ def _check(args: argparse.Namespace) -> int:
             print(
                 f"{scenario.name}{' [' + args.mutant + ']' if args.mutant else ''}: "
                 f"{graph.states} states, {graph.transitions} transitions, "
-                f"{graph.seconds:.1f} s, {how}"
+                f"{graph.seconds:.1f} s, {how}, hash-collision odds {graph.collision_odds:.0e}"
             )
         for v in verdicts:
             statuses.append(v.status)
@@ -240,6 +240,7 @@ def _report(
         "transitions": graph.transitions,
         "seconds": round(graph.seconds, 3),
         "exhaustive": graph.complete,
+        "collision_odds": graph.collision_odds,
     }
     if v.status == VIOLATED and v.counterexample is not None:
         out.mkdir(parents=True, exist_ok=True)

@@ -450,7 +450,7 @@ def step(
         fired=tuple(fired),
         channel=tuple(channel),
         losses_left=state.losses_left - lost,
-        clock=min(state.clock + 1, clock_cap(scenario)),
+        clock=min(state.clock + 1, clock_cap(scenario)) if scenario.faults else 0,
     )
 
 
