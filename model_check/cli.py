@@ -45,6 +45,7 @@ CHECKED = (
     "three-robots-one-heavy",
     "three-robots-partial-fault",
     "four-robots-two-heavy",
+    "four-robots-one-heavy",
 )
 """The standard scenarios ``check`` explores by default: every one whose state space this
 explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios have

@@ -509,6 +509,8 @@ def _decide(
         nonlocal partner, partner_age, phase
         if phase not in REQUESTER_PHASES or box != own_box:
             return
+        if partner == NONE and _requested(req_age, box, i, n, tau, below=i):
+            return  # a lower id asks for help with my box too: it takes the helper (D26)
         if partner == NONE:
             partner, partner_age, phase = x, 0, P_PAIRED
             if mutant != "single-help-request":
@@ -594,7 +596,8 @@ def _decide(
             sf = int(active or not _requested(req_age, box, i, n, tau))
         else:
             named = req_partner[pair] in (NONE, i) or mutant == "no-arbitration"
-            sf = int(req_age[pair] < tau and named)
+            lowest = not _requested(req_age, box, i, n, tau, below=k)  # D26
+            sf = int(req_age[pair] < tau and named and lowest)
         # activity suppression, priority-based (D6); a requester left waiting may help a
         # lower id with a task of equal priority: at once on its own box, after psi on another
         # (D29)
@@ -704,9 +707,12 @@ def _decide(
     )
 
 
-def _requested(req_age: list[int], box: int, i: int, n: int, tau: int) -> bool:
-    """Another robot's help request for ``box`` was heard within tau."""
-    return any(req_age[box * n + k] < tau for k in range(n) if k != i)
+def _requested(
+    req_age: list[int], box: int, i: int, n: int, tau: int, below: int | None = None
+) -> bool:
+    """Another robot's help request for ``box`` (from an id below ``below``, if given) was
+    heard within tau."""
+    return any(req_age[box * n + k] < tau for k in range(n if below is None else below) if k != i)
 
 
 def _activation_key(scenario: Scenario, i: int, slot: int) -> tuple[int, int, int, int]:

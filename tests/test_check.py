@@ -36,6 +36,7 @@ BOUNDED = {
     ("three-robots-one-heavy", "late-delivery"),
     ("three-robots-partial-fault", "late-delivery"),
     ("four-robots-two-heavy", "late-delivery"),
+    ("four-robots-one-heavy", "late-delivery"),
 }
 
 EXPECTED = {
@@ -171,6 +172,24 @@ EXPECTED = {
         "no-give-up": (),
         "no-saturation": ("motivation-bounded",),
         "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "four-robots-one-heavy": {
+        "": (),
+        "no-impatience-reset": ("help-answered-only-after-reset",),
+        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
+        "parker-suppression": (),
+        "no-help-boost": (),
+        "single-help-request": ("joint-push-held",),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": (),
         "solo-heavy": ("heavy-box-never-moves-alone",),
         "late-delivery": ("delivery-within-bound",),
     },
