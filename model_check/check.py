@@ -87,11 +87,16 @@ def check(
                 path = path if path is not None else graph.path(u)
                 violated(p, path, f"state {len(path)} has no successor")
         terminal = is_terminal(state)
+        goals: dict[str, tuple[bool, ...]] = {}  # each predicate once per state, not per instance
+        triggers: dict[str, tuple[bool, ...]] = {}
         for live in lives:
-            assert live.prop.goal is not None
-            goal = live.prop.goal(scenario, state)[live.instance]
-            live.label.append(-1 if goal else 0)
-            if live.prop.trigger is not None and live.prop.trigger(scenario, state)[live.instance]:
+            p = live.prop
+            assert p.goal is not None
+            if p.name not in goals:
+                goals[p.name] = p.goal(scenario, state)
+                triggers[p.name] = p.trigger(scenario, state) if p.trigger is not None else ()
+            live.label.append(-1 if goals[p.name][live.instance] else 0)
+            if triggers[p.name] and triggers[p.name][live.instance]:
                 live.starts.append(u)
         for i, label in enumerate(stuck):
             b = state.robots[i].behaviour

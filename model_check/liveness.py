@@ -41,9 +41,7 @@ def _edges(graph: Graph, label: array, u: int) -> Iterable[tuple[int, int]]:  # 
     if u >= graph.expanded:
         return ()
     lab = label[u]
-    start = graph.succ_start[u]
-    succ = graph.succ[start : graph.succ_start[u + 1]]
-    return [(k, v) for k, v in enumerate(succ) if label[v] == lab]
+    return [(k, v) for k, v in enumerate(graph.successors(u)) if label[v] == lab]
 
 
 def cyclic_nodes(graph: Graph, label: array) -> bytearray:  # type: ignore[type-arg]
