@@ -27,11 +27,13 @@ from model_check.counterexample import (
     write_counterexample,
 )
 from model_check.explore import Bounds, Graph
+from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
+from reference.events import LogError, log_lines, observe, read_log
 from reference.model import MUTANTS, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import run, timeline
-from reference.trace import choice_from_itf, state_from_itf, trace_to_itf, write_json
+from reference.trace import choice_from_itf, state_from_itf, trace_to_itf, write_json, write_text
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
@@ -77,6 +79,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--seed", type=whole_number, default=1, help="RNG seed (default 1)")
     sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
+    sim.add_argument("--log", help="write the run here as an event log (JSON Lines, .jsonl)")
     sim.add_argument("--quiet", action="store_true", help="print only the outcome")
     chk = sub.add_parser(
         "check",
@@ -107,26 +110,48 @@ def _parser() -> argparse.ArgumentParser:
     rep_.add_argument("trace", help="an .itf.json trace")
     rep_.add_argument("--scenario", help="the scenario (default: the one the trace names)")
     rep_.add_argument("--quiet", action="store_true", help="do not print the steps")
+    con = sub.add_parser(
+        "conform",
+        help="judge another implementation's event log against the model",
+        description="Read an event log (JSON Lines, spec/event-log.md) or an ITF trace of a "
+        "run of SCENARIO and say whether the model allows it: conforms (exit 0), diverges at "
+        "a line, with what the model allows there and why (exit 1), or unknown when a bound "
+        "is hit (exit 2). What the log leaves out is searched.",
+    )
+    con.add_argument("scenario", help="the scenario YAML the run used")
+    con.add_argument("log", help="an event log (.jsonl) or an ITF trace (.itf.json)")
+    con.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    con.add_argument("--max-states", type=positive, metavar="N", help="model steps to try")
+    con.add_argument("--max-seconds", type=seconds, metavar="S")
+    con.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
     bench.add_parser(sub)
     return parser
 
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    if args.out is not None:
-        out = Path(args.out)
-        if out.is_dir() or not out.parent.resolve().is_dir():
-            raise UsageError(f"--out {args.out}: expected a file path in an existing folder")
+    for flag, value in (("--out", args.out), ("--log", args.log)):
+        if value is not None and (
+            Path(value).is_dir() or not Path(value).parent.resolve().is_dir()
+        ):
+            raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
     ticks = args.ticks or scenario.simulation.ticks
     states = [initial(scenario)]
     steps = []
+    events = []
     print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
     for tick in run(scenario, args.seed, ticks):
         if not args.quiet:
             print("\n".join(timeline(scenario, states[-1], tick)))
+        seen = observe(scenario, states[-1], tick.choice, tick.state, tick.sent, motivation=True)
+        events.append((tick.tick, seen))
         states.append(tick.state)
         steps.append(tick.choice)
     final = states[-1]
+    if args.log is not None:
+        source = f"help-alliance simulate, seed {args.seed}"
+        write_text(args.log, "".join(log_lines(scenario, events, len(steps), source=source)))
+        print(f"event log: {args.log} ({len(steps)} ticks)")
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
     if args.out is not None:
         trace = trace_to_itf(
@@ -280,6 +305,20 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _conform(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    bounds = Bounds(args.max_states, None, args.max_seconds, args.max_memory)
+    if args.log.endswith(".itf.json"):
+        verdict = conform_trace(scenario, args.log)
+    else:
+        verdict = conform(scenario, read_log(args.log, scenario), bounds)
+    if args.json:
+        print(json.dumps({"log": args.log, "scenario": scenario.name, **verdict.to_json()}))
+    else:
+        print("\n".join(verdict.report(args.log)))
+    return verdict.exit_code
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands = {
@@ -287,10 +326,11 @@ def main(argv: list[str] | None = None) -> int:
         "check": _check,
         "replay": _replay,
         "bench": bench.run_bench,
+        "conform": _conform,
     }
     try:
         return commands[args.command](args)
-    except (ScenarioError, UsageError, TraceError) as e:
+    except (ScenarioError, UsageError, TraceError, LogError) as e:
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
     except BrokenPipeError:

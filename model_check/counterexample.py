@@ -16,7 +16,7 @@ from typing import Any
 
 from model_check.explore import replay
 from model_check.liveness import Lasso
-from reference.model import MUTANTS, Choice, State, choices, initial, step
+from reference.model import MUTANTS, Choice, Message, State, choices, initial, step
 from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import Tick, timeline
 from reference.trace import (
@@ -86,25 +86,15 @@ def print_path(scenario: Scenario, states: list[State], steps: list[Choice]) -> 
     lines = []
     for t, choice in enumerate(steps, 1):
         record: list[tuple[int, Any]] = []
-        after = step(scenario, states[t - 1], choice, record)
-        lines.extend(timeline(scenario, states[t - 1], Tick(t, choice, after, record)))
+        sent: list[Message] = []
+        after = step(scenario, states[t - 1], choice, record, sent=sent)
+        lines.extend(timeline(scenario, states[t - 1], Tick(t, choice, after, record, sent)))
     return lines
 
 
 def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str, Any]]:
     """Read a trace and the scenario (and mutant) it names, or ``scenario_file``."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as e:
-        raise TraceError(f"{path}: cannot read the trace: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise TraceError(f"{path}: expected UTF-8 JSON, found binary data") from None
-    try:
-        trace = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise TraceError(f"{path}:{e.lineno}: expected JSON: {e.msg}") from None
-    if not isinstance(trace, dict) or not isinstance(trace.get("states"), list):
-        raise TraceError(f"{path}: expected an ITF trace (an object with states), found none")
+    trace = read_trace(path)
     raw_meta = trace.get("#meta")
     meta: dict[str, Any] = raw_meta if isinstance(raw_meta, dict) else {}
     source = scenario_file or meta.get("scenario-file")
@@ -118,6 +108,23 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
     if mutant and mutant not in MUTANTS:
         raise TraceError(f"{path}: #meta.mutant: expected a known mutant, found {mutant!r}")
     return dataclasses.replace(scenario, mutant=mutant or ""), trace
+
+
+def read_trace(path: str) -> dict[str, Any]:
+    """Read an ITF trace file: a JSON object with a list of states."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as e:
+        raise TraceError(f"{path}: cannot read the trace: {e.strerror}") from None
+    except UnicodeDecodeError:
+        raise TraceError(f"{path}: expected UTF-8 JSON, found binary data") from None
+    try:
+        trace = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise TraceError(f"{path}:{e.lineno}: expected JSON: {e.msg}") from None
+    if not isinstance(trace, dict) or not isinstance(trace.get("states"), list):
+        raise TraceError(f"{path}: expected an ITF trace (an object with states), found none")
+    return trace
 
 
 def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:

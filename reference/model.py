@@ -14,7 +14,7 @@ States are nested NamedTuples of ints: immutable, hashable, comparable, and chea
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import NamedTuple
 
 from reference.scenario import FAULT, HEAVY, Params, Scenario
@@ -303,28 +303,37 @@ def choices(scenario: Scenario, state: State) -> list[Choice]:
     injected; each search first ends, then goes on; each copy is first delivered, then held,
     then lost. Forced items have one option. At most ``losses_left`` copies are lost.
     """
-    opts = options(scenario, state)
+    return list(iter_choices(scenario, state))
+
+
+def iter_choices(
+    scenario: Scenario, state: State, may_deliver: Callable[[Copy], bool] | None = None
+) -> Iterator[Choice]:
+    """``choices`` one at a time, so a search that needs only the first few (the oracle's,
+    depth first) never builds the whole product. With ``may_deliver``, only the choices that
+    deliver no copy it refuses, in the same order: the oracle's way to skip the choices a
+    log's receptions rule out without generating them."""
     if is_terminal(state):
-        return []
+        return
+    opts = options(scenario, state)
     fault_opts = [((f,),) if forced else ((), (f,)) for f, forced in opts.faults]
     found_opts = [((i,),) if forced else ((i,), ()) for i, forced in opts.found]
     copy_opts = []
     for idx, can_hold, can_lose in opts.copies:
-        o: list[tuple[int, int]] = [(idx, 0)]
+        o: list[tuple[int, int]] = []
+        if may_deliver is None or may_deliver(state.channel[idx]):
+            o.append((idx, 0))
         if can_hold:
             o.append((idx, 1))
         if can_lose:
             o.append((idx, 2))
         copy_opts.append(o)
-    copy_choices = list(_copy_combinations(copy_opts, opts.losses_left))
-    result = []
     for fs in itertools.product(*fault_opts):
         faults = tuple(f for part in fs for f in part)
         for gs in itertools.product(*found_opts):
             found = tuple(i for part in gs for i in part)
-            for deliver, lose in copy_choices:
-                result.append(Choice(faults, found, deliver, lose))
-    return result
+            for deliver, lose in _copy_combinations(copy_opts, opts.losses_left):
+                yield Choice(faults, found, deliver, lose)
 
 
 def _copy_combinations(
@@ -375,13 +384,15 @@ def step(
     choice: Choice,
     record: list[tuple[int, Factors]] | None = None,
     memo: Memo | None = None,
+    sent: list[Message] | None = None,
 ) -> State:
     """The state one tick later under ``choice`` (spec/model.md section 3).
 
-    ``record``, when given, receives ``(robot, factors)`` for every slot that is active, whose
-    motivation is or was non-zero, or that is a help slot with sensory feedback 1; it never
-    changes the result. ``memo`` caches robot decisions across calls from one and the same
-    ``state`` (``successors`` passes a fresh one per state); it is ignored with ``record``.
+    ``record``, when given, receives ``(robot, factors)`` for every slot of every live robot
+    (but its help slots for itself); ``sent`` receives every message broadcast in the tick, in
+    order (the channel shows no broadcast that nobody is alive to receive). Neither changes
+    the result. ``memo`` caches robot decisions across calls from one and the same ``state``
+    (``successors`` passes a fresh one per state); it is ignored with ``record``.
     """
     n = scenario.n
     alive = list(state.alive)
@@ -425,9 +436,9 @@ def step(
             continue
         key = (i, tuple(inbox[i]), strength[i], i in found)
         if key not in memo:
-            sent: list[Message] = []
-            decided = _decide(scenario, i, robots[i], inbox[i], strength[i], key[3], sent, None)
-            memo[key] = (decided, tuple(sent))
+            said: list[Message] = []
+            decided = _decide(scenario, i, robots[i], inbox[i], strength[i], key[3], said, None)
+            memo[key] = (decided, tuple(said))
         robots[i], sent_now = memo[key]
         outbox.extend(sent_now)
     # 4. the world moves the boxes (spec/world.md section 2)
@@ -437,6 +448,8 @@ def step(
     for i in range(n):
         if alive[i] and robots[i].phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT):
             robots[i] = _sense(scenario, i, robots[i], moved, remaining, outbox)
+    if sent is not None:
+        sent.extend(outbox)
     for msg in outbox:
         for k in range(n):
             if k != msg.sender and alive[k]:
@@ -639,7 +652,7 @@ def _decide(
         boost = 1 if mutant == "no-help-boost" else 1 + help_request
         value = (r.m[s] + impatience) * sf * supp * reset * boost * acq
         motivation[s] = value if mutant == "no-saturation" else min(p.theta, value)
-        if record is not None and (r.m[s] or motivation[s] or active or (k != NONE and sf)):
+        if record is not None:
             factors = Factors(
                 s, r.m[s], impatience, sf, supp, reset, help_request, acq, motivation[s]
             )

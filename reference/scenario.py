@@ -176,15 +176,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     read, is not UTF-8, is not YAML, or breaks the schema or a semantic rule.
     """
     source = os.fspath(path)
-    try:
-        raw = Path(source).read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(f"{source}: cannot read the scenario: no such file") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{source}: cannot read the scenario: it is a directory") from None
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise ScenarioError(f"{source}: cannot read the scenario: {reason}") from None
+    raw = read_input(source, "the scenario", ScenarioError)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -194,6 +186,19 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
             f" (offset {exc.start}), which is not UTF-8"
         ) from None
     return parse_scenario(text, source)
+
+
+def read_input(path: str | os.PathLike[str], what: str, error: type[ValueError]) -> bytes:
+    """The bytes of an input file, or ``error`` saying in one line why they cannot be read."""
+    name = os.fspath(path)
+    try:
+        return Path(name).read_bytes()
+    except FileNotFoundError:
+        raise error(f"{name}: cannot read {what}: no such file") from None
+    except IsADirectoryError:
+        raise error(f"{name}: cannot read {what}: it is a directory") from None
+    except OSError as exc:
+        raise error(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
 
 
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:

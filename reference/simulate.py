@@ -33,12 +33,14 @@ from reference.scenario import Scenario
 
 
 class Tick(NamedTuple):
-    """One simulated tick: the choice taken, the state reached, what robots evaluated."""
+    """One simulated tick: the choice taken, the state reached, what robots evaluated and
+    the messages they broadcast."""
 
     tick: int
     choice: Choice
     state: State
     factors: list[tuple[int, Factors]]
+    sent: list[Message]
 
 
 def draw(scenario: Scenario, state: State, opts: Options, rng: random.Random) -> Choice:
@@ -86,8 +88,9 @@ def run(scenario: Scenario, seed: int, ticks: int) -> Iterator[Tick]:
             return
         choice = draw(scenario, state, options(scenario, state), rng)
         factors: list[tuple[int, Factors]] = []
-        state = step(scenario, state, choice, factors)
-        yield Tick(t, choice, state, factors)
+        sent: list[Message] = []
+        state = step(scenario, state, choice, factors, sent=sent)
+        yield Tick(t, choice, state, factors, sent)
 
 
 # --- the readable timeline (spec/simulation.md section 3) ---------------------------------------
@@ -118,6 +121,13 @@ def describe_factors(scenario: Scenario, f: Factors) -> str:
     )
 
 
+def _matters(scenario: Scenario, active: int, f: Factors) -> bool:
+    """A slot worth showing: active, with a motivation that is or was non-zero, or a help slot
+    with sensory feedback (someone asks this robot for help)."""
+    is_help = slot_task(scenario, f.slot)[1] != NONE
+    return bool(f.slot == active or f.previous or f.motivation or (is_help and f.sensory_feedback))
+
+
 def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
     """The lines printed for one tick: each robot, then messages delivered, lost and sent."""
     lines = [f"t={tick.tick}"]
@@ -127,7 +137,11 @@ def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
         if not state.alive[i]:
             lines.append(f"  {name:<6} crashed")
             continue
-        shown = [describe_factors(scenario, f) for j, f in tick.factors if j == i]
+        shown = [
+            describe_factors(scenario, f)
+            for j, f in tick.factors
+            if j == i and _matters(scenario, before.robots[i].behaviour, f)
+        ]
         partner = f" partner {scenario.robots[r.partner].name}" if r.partner != NONE else ""
         lines.append(
             f"  {name:<6} {slot_name(scenario, r.behaviour):<18} {PHASES[r.phase]:<12}"

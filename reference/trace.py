@@ -154,8 +154,12 @@ def trace_to_itf(
 
 def write_json(path: str | os.PathLike[str], value: Any) -> None:
     """Write ``value`` as JSON all at once: a reader never sees half a file."""
+    write_text(path, json.dumps(value, indent=1, sort_keys=False) + "\n")
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` all at once (a temporary file renamed into place)."""
     target = Path(path)
-    text = json.dumps(value, indent=1, sort_keys=False) + "\n"
     fd, tmp = tempfile.mkstemp(dir=target.parent or Path("."), prefix=f".{target.name}.")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -32,3 +34,31 @@ def make(
 @pytest.fixture(params=STANDARD, ids=[p.stem for p in STANDARD])
 def standard(request: pytest.FixtureRequest) -> Scenario:
     return load_scenario(request.param)
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """``help-alliance ARGS`` in a fresh interpreter, as a user runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "model_check", *args], capture_output=True, text=True, check=False
+    )
+
+
+LOG_FIELDS = (
+    "tick",
+    "robot",
+    "kind",
+    "message",
+    "from",
+    "box",
+    "task",
+    "requester",
+    "value",
+    "type",
+    "partner",
+    "helper",
+    "jointly",
+    "fault",
+    "strength",
+    "remaining",
+)
+"""Every field name an event log line may have (spec/event-log.md), for fuzz tests."""

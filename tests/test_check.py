@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -28,6 +26,8 @@ from model_check.explore import Bounds
 from model_check.properties import CATALOGUE
 from reference.model import MUTANTS
 from reference.scenario import load_scenario
+
+from .conftest import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 TRACES = ROOT / "traces"
@@ -276,12 +276,6 @@ def test_traces_holds_no_stale_counterexample() -> None:
         sc = dataclasses.replace(load_scenario(SCENARIOS / f"{scenario}.yaml"), mutant=mutant)
         expected |= {trace_path(TRACES, sc, p).name for p in EXPECTED[scenario][mutant]}
     assert {p.name for p in TRACES.glob("*.itf.json")} == expected
-
-
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "model_check", *args], capture_output=True, text=True, check=False
-    )
 
 
 def test_check_exit_codes_and_json(tmp_path: Path) -> None:

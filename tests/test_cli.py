@@ -3,21 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from .conftest import STANDARD
+from .conftest import STANDARD, cli
 
 ITF_VARS = ["tick", "robots", "boxes", "channel", "losses_left", "fired", "clock"]
-
-
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "model_check", *args], capture_output=True, text=True, check=False
-    )
 
 
 def test_simulate_runs_the_default_scenario() -> None:

@@ -11,6 +11,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from model_check.strategies import scenarios
 from reference.model import (
     IDLE,
     P_H_JOINT,
@@ -29,8 +30,6 @@ from reference.model import (
 from reference.scenario import Scenario
 from reference.simulate import draw
 from reference.trace import state_from_itf, state_to_itf
-
-from .strategies import scenarios
 
 RUNS = settings(max_examples=60, deadline=None)
 

@@ -1,9 +1,18 @@
-"""Hypothesis strategies for scenarios and runs (used by the property tests)."""
+"""Hypothesis strategies for scenarios, environment choices, runs and event logs.
+
+Exported for other test suites (README, "For implementers"): draw a scenario, draw the
+environment's choices tick by tick, drive your implementation with them, log what it does,
+and feed the log to :class:`model_check.oracle.Oracle`. Needs the ``test`` extra (hypothesis).
+"""
 
 from __future__ import annotations
 
+from typing import Any
+
 from hypothesis import strategies as st
 
+from reference.events import COMPLETABLE, event_to_json, header, observe
+from reference.model import Choice, Message, State, choices, initial, is_terminal, step
 from reference.scenario import Box, Channel, Fault, Params, Robot, Scenario, Simulation
 
 
@@ -86,3 +95,41 @@ def scenarios(draw: st.DrawFn, max_robots: int = 3, max_boxes: int = 2) -> Scena
         tuple(faults),
         Simulation(ticks=60, loss_probability=0.2),
     )
+
+
+@st.composite
+def runs(draw: st.DrawFn, scenario: Scenario, max_ticks: int = 30) -> list[tuple[Choice, State]]:
+    """A run of the model: each tick an environment choice drawn from ``choices`` (so every
+    choice the model allows can be drawn, and shrinking prefers the first: no fault, every
+    search that may end ends, every copy delivered at once), with the state it leads to."""
+    state = initial(scenario)
+    out: list[tuple[Choice, State]] = []
+    for _ in range(draw(st.integers(0, max_ticks))):
+        if is_terminal(state):
+            break
+        choice = draw(st.sampled_from(choices(scenario, state)))
+        state = step(scenario, state, choice)
+        out.append((choice, state))
+    return out
+
+
+@st.composite
+def event_logs(
+    draw: st.DrawFn, scenario: Scenario, max_ticks: int = 30, motivation: bool = True
+) -> list[dict[str, Any]]:
+    """The event log of a drawn run, as the JSON objects of its lines (spec/event-log.md):
+    a log the oracle must find conforming."""
+    state = initial(scenario)
+    lines = [header(scenario, COMPLETABLE, (), "hypothesis")]
+    ticks = 0
+    for t in range(1, draw(st.integers(0, max_ticks)) + 1):
+        if is_terminal(state):
+            break
+        choice = draw(st.sampled_from(choices(scenario, state)))
+        sent: list[Message] = []
+        after = step(scenario, state, choice, sent=sent)
+        for e in observe(scenario, state, choice, after, sent, motivation):
+            lines.append(event_to_json(scenario, t, e))
+        state, ticks = after, t
+    lines.append({"tick": ticks, "kind": "end"})
+    return lines

@@ -1,0 +1,738 @@
+"""The conformance oracle: is a logged run one the model allows? (spec/conformance.md)
+
+The oracle is a constrained exploration, the product of the model with the log, as TLA+ trace
+validation does it: tick by tick it keeps every model state that agrees with everything
+logged so far (the *frontier*), steps each through every environment choice with
+``reference.model.step``, and keeps the successors whose observed events
+(``reference.events.observe``) agree with the log's lines of that tick. A log that shows every
+choice keeps the frontier at one state or a few (a linear replay); a partial log makes it
+search. It knows no rule of the model; its explanations read the factors ``step`` records.
+
+``Oracle(scenario).feed(line)`` takes the log's lines one by one (as JSON objects) and raises
+:class:`Divergence` at the first that no run of the model explains; ``finish(end)`` returns
+the :class:`Verdict`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from model_check.counterexample import confirm, read_trace
+from model_check.explore import Bounds, rss_mib
+from reference.events import (
+    COMPLETABLE,
+    Event,
+    Invalid,
+    Line,
+    Log,
+    LogError,
+    Reader,
+    observe,
+)
+from reference.model import (
+    ACCEPT,
+    DECLARE,
+    NONE,
+    P_H_JOINT,
+    P_JOINT,
+    P_PUSH,
+    P_TRY,
+    PHASES,
+    PREPARED,
+    REQUEST,
+    SEARCH_PHASES,
+    Choice,
+    Copy,
+    Factors,
+    Memo,
+    Message,
+    State,
+    initial,
+    is_terminal,
+    iter_choices,
+    options,
+    slot_name,
+    slot_task,
+    step,
+)
+from reference.scenario import Scenario
+from reference.simulate import describe_factors, describe_message
+
+
+@dataclass(frozen=True)
+class Node:
+    """A frontier state with the way the oracle reached it (its parent and the choice)."""
+
+    state: State
+    tick: int
+    parent: Node | None = None
+    choice: Choice | None = None
+
+
+@dataclass
+class Divergence(Exception):
+    """The first line of a log that no run of the model explains (spec/conformance.md 3)."""
+
+    line: int
+    tick: int
+    says: str
+    allowed: list[str]
+    why: list[str]
+    runs: int
+    where: str = "line"  # "state" for an ITF trace
+
+    def __str__(self) -> str:
+        return "\n".join(self.report())
+
+    def report(self) -> list[str]:
+        at = f"{self.where} {self.line}" + (f" (tick {self.tick})" if self.where == "line" else "")
+        out = [f"diverges at {at}: {self.says}"]
+        if self.allowed:
+            out.append("  the model allows there:")
+            out.extend(f"    - {a}" for a in self.allowed)
+        if self.why:
+            out.append("  why:")
+            out.extend(f"    {w}" for w in self.why)
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            self.where: self.line,
+            "tick": self.tick,
+            "says": self.says,
+            "allowed": self.allowed,
+            "why": self.why,
+            "runs_before": self.runs,
+        }
+
+
+@dataclass
+class Verdict:
+    """What the oracle says of a log: ``conforms``, ``diverges`` or ``unknown`` (a bound)."""
+
+    status: str
+    ticks: int
+    runs: int  # distinct model states that explain the whole log (0 unless conforms)
+    widest: int  # the largest frontier along the way
+    steps: int  # model steps taken
+    seconds: float
+    divergence: Divergence | None = None
+    bound: str | None = None
+
+    @property
+    def exit_code(self) -> int:
+        return {"conforms": 0, "diverges": 1}.get(self.status, 2)
+
+    def report(self, log: str) -> list[str]:
+        if self.divergence is not None:
+            return [
+                f"{log}: {line}" if i == 0 else line
+                for i, line in enumerate(self.divergence.report())
+            ]
+        if self.status == "unknown":
+            return [
+                f"{log}: unknown: a bound was hit ({self.bound}); judged up to tick {self.ticks}"
+            ]
+        runs = "one run of the model" if self.runs == 1 else f"{self.runs} runs of the model"
+        return [
+            f"{log}: conforms: {self.ticks} ticks, explained by {runs} "
+            f"(widest search {self.widest} states, {self.steps} model steps, "
+            f"{self.seconds:.2f} s)"
+        ]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "verdict": self.status,
+            "ticks": self.ticks,
+            "runs": self.runs,
+            "widest_frontier": self.widest,
+            "model_steps": self.steps,
+            "seconds": round(self.seconds, 3),
+            "divergence": self.divergence.to_json() if self.divergence else None,
+            "bound": self.bound,
+        }
+
+
+@dataclass(order=True)
+class _Failure:
+    """Where one candidate step first disagrees with the log: the higher ``position`` the
+    further it got. ``position`` is a line number, or the last line of the tick + 0.5 for an
+    event the model has and a complete log lacks."""
+
+    position: float
+    line: int = field(compare=False)
+    problem: str = field(compare=False)  # "unlogged", "missing", "value", "over"
+    event: Event = field(compare=False)
+
+
+@dataclass
+class _Candidate:
+    node: Node
+    choice: Choice | None
+    after: State
+    events: list[Event]
+    failure: _Failure | None
+
+
+class BoundHit(Exception):
+    """The oracle hit one of its bounds; the verdict is unknown."""
+
+
+class Oracle:
+    """The product of the model and a log, fed line by line (spec/conformance.md section 2).
+
+    ``complete`` and ``gaps`` are the header's: which kinds the log has completely, and the
+    tick ranges it did not observe. ``feed`` takes the events (JSON objects of
+    spec/event-log.md) in tick order. While the frontier stays narrow (at most ``wide``
+    states) each tick is judged as soon as a later one begins, and ``feed`` raises the
+    divergence there; once it grows wider, the oracle keeps the remaining ticks and
+    ``finish`` searches them depth first, which finds one explaining run without holding
+    every run at once (and proves a divergence by trying them all).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        complete: Iterable[str] = COMPLETABLE,
+        gaps: Iterable[tuple[int, int]] = (),
+        bounds: Bounds = Bounds(),
+        wide: int = 4096,
+    ) -> None:
+        self.scenario = scenario
+        self.complete = frozenset(complete)
+        self.gaps = tuple(gaps)
+        self.bounds = bounds
+        self.wide = wide
+        self._reader = Reader(scenario)
+        start = initial(scenario)
+        self.frontier: dict[State, Node] = {start: Node(start, 0)}
+        self.tick = 0  # the last tick judged eagerly
+        self.deferred = False  # the frontier grew wider than ``wide``
+        self._ticks: dict[int, tuple[list[Line], float]] = {}  # closed ticks not yet judged
+        self._open: list[Line] = []  # lines of the tick still being fed
+        self._next_line = 1
+        self.widest = 1
+        self.steps = 0
+        self._started = time.monotonic()
+
+    # --- input -------------------------------------------------------------------------------
+    def feed(self, event: dict[str, Any] | Line) -> None:
+        """Take one event line; raise :class:`Divergence` when a tick it closes has no run,
+        ``LogError`` when the line is not an event of this scenario, ``BoundHit`` on a bound."""
+        if isinstance(event, Line):
+            line = event
+        else:
+            self._next_line += 1
+            try:
+                if not isinstance(event, dict) or event.get("kind") in (None, "header", "end"):
+                    raise Invalid("expected an event object (not a header or an end)")
+                tick, ev = self._reader.event(event)
+            except (Invalid, KeyError, TypeError) as e:
+                raise LogError(f"event {self._next_line - 1}: {e}") from None
+            line = Line(self._next_line, tick, ev, event)
+        last = self._open[-1].tick if self._open else max([self.tick, *self._ticks])
+        if line.tick < last or line.tick <= self.tick:
+            raise LogError(f"line {line.number}: tick {line.tick} goes back from tick {last}")
+        if self._open and line.tick > last:
+            self._close(line.tick - 1, line.number)
+        self._open.append(line)
+
+    def finish(self, end: int, end_line: int | None = None) -> Verdict:
+        """Judge every tick up to ``end``; the verdict. A divergence is returned, not raised."""
+        try:
+            self._close(end, end_line if end_line is not None else self._next_line + 1)
+            if self.deferred:
+                self._search(end)
+        except Divergence as d:
+            return self._verdict("diverges", divergence=d)
+        except BoundHit as b:
+            return self._verdict("unknown", bound=str(b))
+        return self._verdict("conforms")
+
+    def _verdict(
+        self, status: str, divergence: Divergence | None = None, bound: str | None = None
+    ) -> Verdict:
+        return Verdict(
+            status,
+            self.tick,
+            len(self.frontier) if status == "conforms" else 0,
+            self.widest,
+            self.steps,
+            time.monotonic() - self._started,
+            divergence,
+            bound,
+        )
+
+    def _close(self, upto: int, next_line: int) -> None:
+        """Every tick up to ``upto`` is fed whole: file its lines, judge them unless deferred."""
+        first = max([self.tick, *self._ticks]) + 1
+        for t in range(first, upto + 1):
+            lines = [ln for ln in self._open if ln.tick == t]
+            after_block = lines[-1].number + 0.5 if lines else next_line - 0.5
+            self._ticks[t] = (lines, after_block)
+        self._open = [ln for ln in self._open if ln.tick > upto]
+        while not self.deferred and self.tick + 1 in self._ticks:
+            t = self.tick + 1
+            frontier = self._step_frontier(t)
+            if frontier is None:
+                self.deferred = True
+                break
+            del self._ticks[t]
+            self.frontier, self.tick = frontier, t
+            self.widest = max(self.widest, len(frontier))
+
+    def is_complete(self, kind: str, tick: int) -> bool:
+        return kind in self.complete and not any(a <= tick <= b for a, b in self.gaps)
+
+    # --- the product ---------------------------------------------------------------------------
+    def _step_frontier(self, t: int) -> dict[State, Node] | None:
+        """Breadth first: the frontier of tick ``t``, or None once it is wider than ``wide``."""
+        frontier: dict[State, Node] = {}
+        for node in self.frontier.values():
+            for cand in self._steps(node, prefilter=True):
+                if cand.failure is None and cand.after not in frontier:
+                    frontier[cand.after] = Node(cand.after, t, node, cand.choice)
+                    if len(frontier) > self.wide:
+                        return None
+        if not frontier:
+            raise self._explain(t, self.frontier)
+        return frontier
+
+    def _search(self, end: int) -> None:
+        """Depth first from the frontier through the deferred ticks, up to ``end``. Each
+        (tick, state) is entered once, so a divergence costs what breadth first would."""
+        seen: dict[int, dict[State, Node]] = {self.tick: dict(self.frontier)}
+        deepest = self.tick
+        stack: list[Iterator[_Candidate]] = []
+        for node in reversed(list(self.frontier.values())):
+            stack.append(self._steps(node, prefilter=True))
+            while stack:
+                cand = next(stack[-1], None)
+                if cand is None:
+                    stack.pop()
+                    continue
+                t = cand.node.tick + 1
+                if cand.failure is not None or cand.after in seen.setdefault(t, {}):
+                    continue
+                child = Node(cand.after, t, cand.node, cand.choice)
+                seen[t][cand.after] = child
+                self.widest = max(self.widest, len(seen[t]))
+                deepest = max(deepest, t)
+                if t == end:
+                    self.frontier, self.tick = {child.state: child}, t
+                    return
+                stack.append(self._steps(child, prefilter=True))
+        self.tick = deepest
+        raise self._explain(deepest + 1, seen[deepest])
+
+    def _steps(self, node: Node, prefilter: bool) -> Iterator[_Candidate]:
+        """Every step from ``node`` into its next tick, judged against that tick's lines, in
+        choice order (so the first best explanation is reproducible). A terminal state
+        stays put and shows nothing (spec/conformance.md section 2)."""
+        t = node.tick + 1
+        lines, after_block = self._ticks[t]
+        complete = {k for k in COMPLETABLE if self.is_complete(k, t)}
+        self._check_bounds(t)
+        if is_terminal(node.state):
+            failure = next(_mismatches([], node.state, lines, complete, after_block, True), None)
+            yield _Candidate(node, None, node.state, [], failure)
+            return
+        wanted_receive: Counter[tuple[int, Message | None]] = Counter(
+            (ln.event.robot, ln.event.msg) for ln in lines if ln.event.kind == "receive"
+        )
+        wanted_found = {ln.event.robot for ln in lines if ln.event.kind == "found"}
+        memo: Memo = {}
+        may_deliver = None
+        # A copy to a robot that crashes in the tick shows no reception even when delivered,
+        # so the receptions pin the deliveries down only when no fault can fire.
+        if prefilter and "receive" in complete and not options(self.scenario, node.state).faults:
+            wanted = {(robot, msg) for robot, msg in wanted_receive}
+
+            def may_deliver(c: Copy) -> bool:
+                return (c.receiver, c.msg) in wanted
+
+        for choice in iter_choices(self.scenario, node.state, may_deliver):
+            if prefilter and not _may_match(
+                node.state, choice, complete, wanted_receive, wanted_found
+            ):
+                continue
+            sent: list[Message] = []
+            after = step(self.scenario, node.state, choice, memo=memo, sent=sent)
+            self.steps += 1
+            if self.steps % 256 == 0:
+                self._check_bounds(t)
+            events = observe(self.scenario, node.state, choice, after, sent)
+            failure = next(_mismatches(events, after, lines, complete, after_block, False), None)
+            yield _Candidate(node, choice, after, events, failure)
+
+    def _check_bounds(self, t: int) -> None:
+        b = self.bounds
+        if b.max_states is not None and self.steps >= b.max_states:
+            raise BoundHit(f"max-states: {b.max_states} model steps tried, at tick {t}")
+        elapsed = time.monotonic() - self._started
+        if b.max_seconds is not None and elapsed >= b.max_seconds:
+            raise BoundHit(f"max-seconds: {b.max_seconds:g} s, at tick {t}")
+        if b.max_memory_mib is not None and rss_mib() >= b.max_memory_mib:
+            raise BoundHit(f"max-memory: {b.max_memory_mib} MiB resident, at tick {t}")
+
+    # --- explanations (spec/conformance.md section 3) -------------------------------------------
+    def _explain(self, t: int, frontier: dict[State, Node]) -> Divergence:
+        """No state of ``frontier`` (tick t - 1) steps into tick t as the log says: explain
+        from every step, the ones the prefilter skips included, the one that got furthest."""
+        tried = [c for node in frontier.values() for c in self._steps(node, prefilter=False)]
+        lines, after_block = self._ticks[t]
+        complete = {k for k in COMPLETABLE if self.is_complete(k, t)}
+
+        def rank(c: _Candidate) -> tuple[float, int]:
+            # Furthest down the log first; of those, the step with the fewest disagreements.
+            over = c.choice is None
+            wrong = sum(
+                1 for _ in _mismatches(c.events, c.after, lines, complete, after_block, over)
+            )
+            return (c.failure.position if c.failure else 0.0, -wrong)
+
+        best = max(tried, key=rank)
+        failure = best.failure
+        assert failure is not None
+        sc = self.scenario
+        ev = failure.event
+        says = {
+            "unlogged": f"the log says {_describe(sc, ev)}",
+            "value": f"the log says {_describe(sc, ev)}",
+            "missing": f"the log has no line for {_describe(sc, ev)}",
+            "over": f"the log says {_describe(sc, ev)}, after the mission ended",
+        }[failure.problem]
+        allowed = _alternatives(sc, ev, tried, failure)
+        return Divergence(failure.line, t, says, allowed, _why(sc, best, failure), len(frontier))
+
+
+def _may_match(
+    before: State,
+    choice: Choice,
+    complete: set[str],
+    wanted_receive: Counter[tuple[int, Message | None]],
+    wanted_found: set[int],
+) -> bool:
+    """A cheap test before stepping: can ``choice`` give the receptions and search ends the
+    tick's lines claim? Without faults, the receive events of a choice are exactly its
+    delivered copies (every copy in the channel is to a live robot) and its found events its
+    ended searches, so skipping a choice here never skips one ``observe`` would match.
+    Choices with faults are always stepped."""
+    if choice.faults:
+        return True
+    got: Counter[tuple[int, Message | None]] = Counter(
+        (before.channel[i].receiver, before.channel[i].msg) for i in choice.deliver
+    )
+    if "receive" in complete:
+        if got != wanted_receive:
+            return False
+    elif any(got[k] < n for k, n in wanted_receive.items()):
+        return False
+    found = set(choice.found)
+    return found == wanted_found if "found" in complete else wanted_found <= found
+
+
+def _mismatches(
+    events: list[Event],
+    after: State,
+    lines: list[Line],
+    complete: set[str],
+    after_block: float,
+    over: bool,
+) -> Iterator[_Failure]:
+    """Every disagreement of one candidate step with the tick's lines (rules 1 and 2 of
+    spec/conformance.md section 2), in the order of the log."""
+    produced = Counter(events)
+    for ln in lines:
+        ev = ln.event
+        if over:
+            yield _Failure(ln.number, ln.number, "over", ev)
+        elif ev.kind == "motivation":
+            if not after.alive[ev.robot] or after.robots[ev.robot].m[ev.slot] != ev.value:
+                yield _Failure(ln.number, ln.number, "value", ev)
+        elif produced[ev] > 0:
+            produced[ev] -= 1
+        else:
+            yield _Failure(ln.number, ln.number, "unlogged", ev)
+    for ev in events:
+        if ev.kind in complete and produced[ev] > 0:
+            produced[ev] -= 1
+            yield _Failure(after_block, int(after_block - 0.5), "missing", ev)
+
+
+# --- describing events and explaining them ---------------------------------------------------
+def _describe(sc: Scenario, ev: Event) -> str:
+    """An event in words: 'r2 activated help b1 of r0'."""
+    who = sc.robots[ev.robot].name if ev.robot != NONE else ""
+    if ev.kind == "send":
+        assert ev.msg is not None
+        return f"{who} sent {describe_message(sc, ev.msg)}"
+    if ev.kind == "receive":
+        assert ev.msg is not None
+        return f"{who} received {describe_message(sc, ev.msg)}"
+    if ev.kind in ("activate", "release"):
+        return f"{who} {ev.kind}d {slot_name(sc, ev.slot)}"
+    if ev.kind == "motivation":
+        return f"{who}'s motivation for {slot_name(sc, ev.slot)} was {ev.value}"
+    if ev.kind == "found":
+        return f"{who}'s search for {sc.boxes[ev.box].name} ended"
+    if ev.kind == "fault":
+        return f"{who} crashed" if ev.value == NONE else f"{who}'s strength fell to {ev.value}"
+    return f"{sc.boxes[ev.box].name} moved ({ev.value} left)"
+
+
+def _doing(sc: Scenario, behaviour: int, phase: int) -> str:
+    if behaviour == NONE:
+        return "idle"
+    return f"in {slot_name(sc, behaviour)}, phase {PHASES[phase]}"
+
+
+def _same_subject(a: Event, b: Event) -> bool:
+    """Events about the same thing, so one is what the model does instead of the other."""
+    if a.kind == "moved" or b.kind == "moved":
+        return a.kind == b.kind and a.box == b.box
+    if a.robot != b.robot:
+        return False
+    if {a.kind, b.kind} <= {"activate", "release", "motivation"}:
+        return a.slot == b.slot or a.kind == b.kind
+    if a.kind == b.kind and a.msg is not None and b.msg is not None:
+        return a.msg.kind == b.msg.kind or a.kind == "send"
+    return a.kind == b.kind
+
+
+def _alternatives(sc: Scenario, ev: Event, tried: list[_Candidate], failure: _Failure) -> list[str]:
+    """What the runs of the model do there instead: the same robot's events of the same sort,
+    over every candidate step of the tick (at most eight variants)."""
+    seen: list[str] = []
+    for cand in tried:
+        if failure.problem == "value" and ev.robot != NONE:
+            r = cand.after.robots[ev.robot]
+            text = f"{sc.robots[ev.robot].name}'s motivation for {slot_name(sc, ev.slot)} is "
+            text += f"{r.m[ev.slot]}" if cand.after.alive[ev.robot] else "none (it crashed)"
+        elif failure.problem == "over":
+            text = "no event: the mission is over (every box at the wall, or no robot left)"
+        else:
+            same = [e for e in cand.events if _same_subject(e, ev)]
+            text = "; ".join(_describe(sc, e) for e in same) or _nothing(sc, ev)
+        if text not in seen:
+            seen.append(text)
+    if len(seen) > 8:
+        seen = [*seen[:8], f"... and {len(seen) - 8} more"]
+    return seen
+
+
+def _nothing(sc: Scenario, ev: Event) -> str:
+    who = sc.robots[ev.robot].name if ev.robot != NONE else sc.boxes[ev.box].name
+    what = {
+        "send": "sends nothing",
+        "receive": "receives nothing",
+        "activate": "activates nothing",
+        "release": "releases nothing",
+        "found": "goes on searching",
+        "fault": "has no fault",
+        "moved": "does not move",
+    }.get(ev.kind, "does nothing of the kind")
+    return f"{who} {what}"
+
+
+def _why(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
+    """The model's reasons, from the candidate step that got furthest (its factors of
+    equation (1), its handshake phase, the channel before the tick)."""
+    ev = failure.event
+    before = cand.node.state
+    if failure.problem == "over":
+        return ["the model takes no step from a terminal state (spec/model.md section 5)"]
+    if cand.choice is None:
+        return []
+    why: list[str] = []
+    if ev.robot != NONE and not before.alive[ev.robot]:
+        return [f"{sc.robots[ev.robot].name} crashed earlier; a crashed robot does nothing"]
+    record: list[tuple[int, Factors]] = []
+    step(sc, before, cand.choice, record)
+    if ev.kind in ("activate", "release", "motivation"):
+        why.extend(_why_slot(sc, cand, ev.robot, ev.slot, record))
+        other = cand.after.robots[ev.robot].behaviour
+        if ev.kind == "activate" and other not in (NONE, ev.slot):
+            why.append(f"it is active in {slot_name(sc, other)} after this tick")
+    elif ev.kind in ("send", "receive") and ev.msg is not None:
+        r = before.robots[ev.robot]
+        why.append(
+            f"{sc.robots[ev.robot].name} was {_doing(sc, r.behaviour, r.phase)} before this "
+            f"tick (spec/handshake.md section 2)"
+        )
+        if ev.kind == "receive":
+            why.extend(_why_copy(sc, cand, ev.robot, ev.msg))
+        else:
+            after = cand.after.robots[ev.robot]
+            why.append(f"and {_doing(sc, after.behaviour, after.phase)} after it")
+            if r.behaviour != NONE and ev.msg.kind in (REQUEST, DECLARE, PREPARED):
+                p = sc.robots[ev.robot].params
+                period = p.request_period if ev.msg.kind == REQUEST else p.broadcast_period
+                why.append(
+                    f"an active robot re-broadcasts its phase's message every {period} ticks "
+                    f"(D13); {min(r.send_age + 1, period)} had passed since its last"
+                )
+    elif ev.kind == "found":
+        r = before.robots[ev.robot]
+        if r.phase not in SEARCH_PHASES:
+            why.append(f"{sc.robots[ev.robot].name} was not searching ({PHASES[r.phase]})")
+        else:
+            why.append(
+                f"{sc.robots[ev.robot].name} had searched {r.elapsed} ticks for "
+                f"{slot_name(sc, r.behaviour)} (spec/world.md section 3, D22)"
+            )
+    elif ev.kind == "moved":
+        why.append(_pushers(sc, cand))
+    elif ev.kind == "fault":
+        why.append("the scenario's faults and their windows are in spec/world.md section 5")
+    return why
+
+
+def _why_slot(
+    sc: Scenario,
+    cand: _Candidate,
+    robot: int,
+    slot: int,
+    record: list[tuple[int, Factors]],
+) -> list[str]:
+    name = sc.robots[robot].name
+    theta = sc.robots[robot].params.theta
+    factors = [f for i, f in record if i == robot and f.slot == slot]
+    if not factors:
+        return [f"{name} has no motivation for {slot_name(sc, slot)} (nobody helps itself)"]
+    f = factors[0]
+    out = [
+        f"{name}'s equation (1) for {describe_factors(sc, f)} with theta = {theta}"
+        f" (spec/motivation.md section 3)"
+    ]
+    r = cand.node.state.robots[robot]
+    after = cand.after.robots[robot]
+    box, k = slot_task(sc, slot)
+    pair = box * sc.n + k if k != NONE else NONE
+    t = cand.node.tick + 1
+    if f.sensory_feedback == 0:
+        if after.done[box]:
+            out.append(f"sensory feedback 0: {name} knows {sc.boxes[box].name} is at the wall")
+        elif cand.node.state.strength[robot] <= 0:
+            out.append(f"sensory feedback 0: {name} has no strength left")
+        elif k == NONE:
+            out.append(
+                f"sensory feedback 0: another robot's help request for {sc.boxes[box].name} "
+                f"was heard within tau (D4)"
+            )
+        else:
+            tau = sc.robots[robot].params.tau
+            if after.req_age[pair] >= tau:
+                out.append(
+                    f"sensory feedback 0: no request of {sc.robots[k].name} for "
+                    f"{sc.boxes[box].name} heard within tau = {tau} (D5)"
+                )
+            else:
+                partner = after.req_partner[pair]
+                named = sc.robots[partner].name if partner != NONE else "none"
+                out.append(
+                    f"sensory feedback 0: the request names partner {named}, or a lower id "
+                    f"asks for help with {sc.boxes[box].name} (D5, D26)"
+                )
+    if f.activity_suppression == 0:
+        out.append(
+            f"activity suppression 0: {name} was active in {slot_name(sc, r.behaviour)}, "
+            f"of no lower priority (D6, D29)"
+        )
+    if f.impatience_reset == 0:
+        if k == NONE:
+            out.append(f"impatience reset 0: a new robot was heard on {sc.boxes[box].name} (D9)")
+        else:
+            since = t - after.reset_age[pair]
+            who = _acceptance_heard(sc, cand, robot, box, k, since)
+            out.append(
+                f"impatience reset 0: its impatience reset for ({sc.boxes[box].name}, "
+                f"{sc.robots[k].name}) has been in force since tick {since}, when {who} "
+                f"reached it (D9)"
+            )
+    if f.acquiescence == 0:
+        p = sc.robots[robot].params
+        if r.active_age + 1 > p.lam:
+            out.append(f"acquiescence 0: active {r.active_age + 1} ticks > lambda = {p.lam}")
+        else:
+            out.append(f"acquiescence 0: it yields to a lower id on the task after psi = {p.psi}")
+    if f.motivation >= theta and after.behaviour != slot and r.behaviour != slot:
+        out.append(
+            f"motivation reached theta but {name} activated "
+            f"{slot_name(sc, after.behaviour)} (tie-break D3, inhibition D18)"
+        )
+    return out
+
+
+def _acceptance_heard(sc: Scenario, cand: _Candidate, robot: int, box: int, k: int, at: int) -> str:
+    """Which acceptance for (box, k) robot heard at tick ``at``: walk back the run."""
+    node: Node | None = cand.node
+    choice = cand.choice
+    while node is not None and node.tick + 1 > at:
+        choice, node = node.choice, node.parent
+    if node is None or choice is None:
+        return "an acceptance"
+    for idx in choice.deliver:
+        c = node.state.channel[idx]
+        m = c.msg
+        if c.receiver == robot and m.kind == ACCEPT and m.box == box and m.a == k:
+            return f"the acceptance of {sc.robots[m.sender].name}"
+    return "an acceptance"
+
+
+def _why_copy(sc: Scenario, cand: _Candidate, robot: int, msg: Message) -> list[str]:
+    ch = sc.channel
+    copies = [c for c in cand.node.state.channel if c.receiver == robot and c.msg == msg]
+    text = describe_message(sc, msg)
+    if not copies:
+        return [
+            f"no copy of {text} to {sc.robots[robot].name} was in flight: it was never sent, "
+            f"or was delivered or lost already (spec/world.md section 4)"
+        ]
+    ages = ", ".join(str(c.age) for c in copies)
+    return [
+        f"copies of {text} in flight to {sc.robots[robot].name}, aged {ages}: a copy is "
+        f"delivered at an age in [{ch.delay_min}, {ch.delay_max}] or lost while the budget "
+        f"lasts ({cand.node.state.losses_left} left) (D21)"
+    ]
+
+
+def _pushers(sc: Scenario, cand: _Candidate) -> str:
+    who = [
+        f"{sc.robots[i].name} ({PHASES[r.phase]}, strength {cand.after.strength[i]})"
+        for i, r in enumerate(cand.after.robots)
+        if r.phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
+    ]
+    return "pushers after the tick: " + (", ".join(who) or "none") + " (D2, spec/world.md 2.2)"
+
+
+def conform(scenario: Scenario, log: Log, bounds: Bounds = Bounds()) -> Verdict:
+    """Judge a whole log (spec/conformance.md section 2)."""
+    oracle = Oracle(scenario, log.complete, log.gaps, bounds)
+    try:
+        for line in log.lines:
+            oracle.feed(line)
+    except Divergence as d:
+        return oracle._verdict("diverges", divergence=d)
+    except BoundHit as b:
+        return oracle._verdict("unknown", bound=str(b))
+    return oracle.finish(log.end, log.end_line)
+
+
+def conform_trace(scenario: Scenario, path: str) -> Verdict:
+    """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2)."""
+    started = time.monotonic()
+    trace = read_trace(path)
+    problems = confirm(scenario, trace, path)
+    ticks = len(trace["states"]) - 1
+    elapsed = time.monotonic() - started
+    if not problems:
+        return Verdict("conforms", ticks, 1, 1, ticks, elapsed)
+    index, _, text = problems[0].partition(": ")
+    state = int(index.split()[-1]) if index.split()[-1].isdigit() else 0
+    divergence = Divergence(state, state, text, [], [], 1, where="state")
+    return Verdict("diverges", ticks, 0, 1, ticks, elapsed, divergence)

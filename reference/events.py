@@ -1,0 +1,546 @@
+"""Event logs: what one tick of the model shows an observer, and the JSON Lines format that
+other implementations write (spec/event-log.md).
+
+``observe`` is the observation function: the events of one transition, computed from the
+state before it, the environment's choice, the state after it and the messages sent. It
+reads the transition; it decides nothing. ``read_log`` parses an untrusted log and refuses
+anything spec/event-log.md section 5 does not allow, naming the line.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from reference.model import (
+    IDLE,
+    JOINTLY,
+    MESSAGE_KINDS,
+    NONE,
+    Choice,
+    Message,
+    State,
+    help_slot,
+    slot_task,
+)
+from reference.scenario import FAULT, HEAVY, Scenario, read_input
+
+FORMAT = "help-alliance-events"
+VERSION = 1
+KINDS = ("send", "receive", "activate", "release", "found", "fault", "moved", "motivation")
+COMPLETABLE = KINDS[:-1]
+"""Kinds a header may declare complete: all but ``motivation`` (spec/event-log.md 3)."""
+MAX_LINE = 65536
+MAX_NUMBER = 10**9
+REQUEST_TYPES = {HEAVY: "heavy", FAULT: "fault"}
+
+
+class Event(NamedTuple):
+    """One observed event of one tick, in the model's terms (indices, not ids).
+
+    ``robot``: the robot it happened to (NONE for ``moved``); ``msg``: the message of a
+    ``send`` or ``receive``; ``slot``: the behaviour of ``activate``, ``release`` and
+    ``motivation``; ``box``: the box of ``found`` and ``moved``; ``value``: the motivation,
+    the remaining distance of ``moved``, or a partial fault's new strength (NONE for a crash).
+    """
+
+    kind: str
+    robot: int = NONE
+    msg: Message | None = None
+    slot: int = NONE
+    box: int = NONE
+    value: int = NONE
+
+
+def observe(
+    scenario: Scenario,
+    before: State,
+    choice: Choice,
+    after: State,
+    sent: Iterable[Message],
+    motivation: bool = False,
+) -> list[Event]:
+    """The events of the transition ``before -> after`` under ``choice`` (spec/conformance.md
+    section 1); ``sent`` is what ``step`` reported broadcast. In the order a log shows them:
+    faults, then robot by robot its receptions, search end, release, activation, sends (and,
+    with ``motivation``, its non-zero and active motivations), then the boxes that moved."""
+    events: list[Event] = []
+    for f in choice.faults:
+        fault = scenario.faults[f]
+        r = fault.robot
+        value = NONE if fault.kind == "crash" else after.strength[r]
+        events.append(Event("fault", r, value=value))
+    received: list[list[Event]] = [[] for _ in scenario.robots]
+    for idx in choice.deliver:
+        c = before.channel[idx]
+        received[c.receiver].append(Event("receive", c.receiver, c.msg))
+    sent_by: list[list[Event]] = [[] for _ in scenario.robots]
+    for msg in sent:
+        sent_by[msg.sender].append(Event("send", msg.sender, msg))
+    found = set(choice.found)
+    for i, (old, new) in enumerate(zip(before.robots, after.robots, strict=True)):
+        if not after.alive[i]:
+            continue
+        events.extend(received[i])
+        if i in found:
+            events.append(Event("found", i, box=slot_task(scenario, old.behaviour)[0]))
+        if old.behaviour != new.behaviour:
+            if old.behaviour != IDLE:
+                events.append(Event("release", i, slot=old.behaviour))
+            if new.behaviour != IDLE:
+                events.append(Event("activate", i, slot=new.behaviour))
+        events.extend(sent_by[i])
+        if motivation:
+            events.extend(
+                Event("motivation", i, slot=s, value=v)
+                for s, v in enumerate(new.m)
+                if v or s == new.behaviour
+            )
+    for j, (old_left, new_left) in enumerate(zip(before.remaining, after.remaining, strict=True)):
+        if new_left != old_left:
+            events.append(Event("moved", box=j, value=new_left))
+    return events
+
+
+# --- to JSON ---------------------------------------------------------------------------------
+def _id(names: list[str], index: int) -> str | None:
+    return names[index] if index != NONE else None
+
+
+def message_fields(scenario: Scenario, msg: Message) -> dict[str, Any]:
+    """The fields of a message in a log line (spec/event-log.md section 2)."""
+    robots = [r.name for r in scenario.robots]
+    out: dict[str, Any] = {"message": MESSAGE_KINDS[msg.kind]}
+    kind = out["message"]
+    if kind != "ready":
+        out["box"] = scenario.boxes[msg.box].name
+    if kind == "declare":
+        out["requester"] = _id(robots, msg.a)
+        out["jointly"] = msg.b == JOINTLY
+    elif kind == "request":
+        out["type"] = REQUEST_TYPES[msg.a]
+        out["partner"] = _id(robots, msg.b)
+    elif kind in ("accept", "prepared"):
+        out["requester"] = robots[msg.a]
+    elif kind == "start":
+        out["helper"] = robots[msg.a]
+    return out
+
+
+def behaviour_fields(scenario: Scenario, slot: int) -> dict[str, Any]:
+    box, k = slot_task(scenario, slot)
+    out: dict[str, Any] = {"task": "push" if k == NONE else "help"}
+    out["box"] = scenario.boxes[box].name
+    if k != NONE:
+        out["requester"] = scenario.robots[k].name
+    return out
+
+
+def event_to_json(scenario: Scenario, tick: int, event: Event) -> dict[str, Any]:
+    out: dict[str, Any] = {"tick": tick}
+    if event.robot != NONE:
+        out["robot"] = scenario.robots[event.robot].name
+    out["kind"] = event.kind
+    if event.msg is not None:
+        if event.kind == "receive":
+            out["from"] = scenario.robots[event.msg.sender].name
+        out.update(message_fields(scenario, event.msg))
+    elif event.slot != NONE:
+        out.update(behaviour_fields(scenario, event.slot))
+        if event.kind == "motivation":
+            out["value"] = event.value
+    elif event.kind == "fault":
+        out["fault"] = "crash" if event.value == NONE else "partial"
+        if event.value != NONE:
+            out["strength"] = event.value
+    else:
+        out["box"] = scenario.boxes[event.box].name
+        if event.kind == "moved":
+            out["remaining"] = event.value
+    return out
+
+
+def header(
+    scenario: Scenario, complete: Iterable[str], gaps: Iterable[tuple[int, int]], source: str
+) -> dict[str, Any]:
+    return {
+        "kind": "header",
+        "format": FORMAT,
+        "version": VERSION,
+        "scenario": scenario.name,
+        "complete": list(complete),
+        "gaps": [list(g) for g in gaps],
+        "source": source,
+    }
+
+
+def dumps(line: dict[str, Any]) -> str:
+    """One log line: compact and with its keys in the order written, as a logger prints."""
+    return json.dumps(line, separators=(", ", ": "), ensure_ascii=False) + "\n"
+
+
+# --- reading (spec/event-log.md section 5) ----------------------------------------------------
+class LogError(ValueError):
+    """An event log that cannot be judged, with where and why (exit 2)."""
+
+
+@dataclass(frozen=True)
+class Line:
+    """One event of a log: its line number, its tick, the event in the model's terms."""
+
+    number: int
+    tick: int
+    event: Event
+    text: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Log:
+    source: str
+    scenario: str
+    complete: frozenset[str]
+    gaps: tuple[tuple[int, int], ...]
+    lines: tuple[Line, ...]
+    end: int
+    end_line: int
+    origin: str = ""
+
+    def is_complete(self, kind: str, tick: int) -> bool:
+        return kind in self.complete and not any(a <= tick <= b for a, b in self.gaps)
+
+    def at(self, tick: int) -> list[Line]:
+        return [ln for ln in self.lines if ln.tick == tick]
+
+
+_BEHAVIOUR = {"task": "task", "box": "id", "requester": "id?"}
+_MESSAGE: dict[str, dict[str, str]] = {
+    "ready": {},
+    "declare": {"box": "id", "requester": "id|null", "jointly": "bool"},
+    "request": {"box": "id", "type": "rtype", "partner": "id|null"},
+    "accept": {"box": "id", "requester": "id"},
+    "prepared": {"box": "id", "requester": "id"},
+    "start": {"box": "id", "helper": "id"},
+    "done": {"box": "id"},
+}
+_FIELDS: dict[str, dict[str, str]] = {
+    "send": {"tick": "tick", "robot": "id", "kind": "kind", "message": "message"},
+    "receive": {"tick": "tick", "robot": "id", "kind": "kind", "from": "id", "message": "message"},
+    "activate": {"tick": "tick", "robot": "id", "kind": "kind", **_BEHAVIOUR},
+    "release": {"tick": "tick", "robot": "id", "kind": "kind", **_BEHAVIOUR},
+    "motivation": {"tick": "tick", "robot": "id", "kind": "kind", **_BEHAVIOUR, "value": "count"},
+    "found": {"tick": "tick", "robot": "id", "kind": "kind", "box": "id"},
+    "fault": {
+        "tick": "tick",
+        "robot": "id",
+        "kind": "kind",
+        "fault": "fault",
+        "strength": "count?",
+    },
+    "moved": {"tick": "tick", "kind": "kind", "box": "id", "remaining": "count"},
+    "end": {"tick": "count", "kind": "kind"},
+    "header": {
+        "kind": "kind",
+        "format": "format",
+        "version": "version",
+        "scenario": "text",
+        "complete": "complete",
+        "gaps": "gaps?",
+        "source": "text?",
+    },
+}
+
+
+class Invalid(Exception):
+    """A problem in one line; the caller adds where the line is."""
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise Invalid(f"field {key!r} appears twice")
+        out[key] = value
+    return out
+
+
+def _no_constant(name: str) -> Any:
+    raise Invalid(f"{name} is not a number this format allows")
+
+
+def _show(value: object) -> str:
+    text = json.dumps(value) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _number(value: object, name: str, low: int) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise Invalid(f"{name}: expected a whole number, found {_show(value)}")
+    if not low <= value <= MAX_NUMBER:
+        raise Invalid(f"{name}: expected a whole number in {low}..{MAX_NUMBER}, found {value}")
+    return value
+
+
+class Reader:
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.robots = {r.name: i for i, r in enumerate(scenario.robots)}
+        self.boxes = {b.name: j for j, b in enumerate(scenario.boxes)}
+
+    def robot(self, value: object, name: str) -> int:
+        if not isinstance(value, str) or value not in self.robots:
+            known = ", ".join(self.robots)
+            raise Invalid(
+                f"{name}: expected a robot of the scenario ({known}), found {_show(value)}"
+            )
+        return self.robots[value]
+
+    def robot_or_none(self, value: object, name: str) -> int:
+        return NONE if value is None else self.robot(value, name)
+
+    def box(self, value: object, name: str) -> int:
+        if not isinstance(value, str) or value not in self.boxes:
+            known = ", ".join(self.boxes)
+            raise Invalid(f"{name}: expected a box of the scenario ({known}), found {_show(value)}")
+        return self.boxes[value]
+
+    def fields(self, obj: dict[str, Any], table: dict[str, str], what: str) -> None:
+        for key, spec in table.items():
+            if key not in obj and not spec.endswith("?"):
+                raise Invalid(f"{what}: field {key!r} is missing")
+        for key in obj:
+            if key not in table:
+                allowed = ", ".join(table)
+                raise Invalid(f"{what}: unexpected field {key!r} (expected only {allowed})")
+
+    def message(self, obj: dict[str, Any], sender: int, what: str) -> Message:
+        kind = obj["message"]
+        if not isinstance(kind, str) or kind not in _MESSAGE:
+            raise Invalid(f"message: expected one of {', '.join(_MESSAGE)}, found {_show(kind)}")
+        base = _FIELDS[obj["kind"]]
+        self.fields(obj, {**base, **_MESSAGE[kind]}, f"{what} of {kind}")
+        code = MESSAGE_KINDS.index(kind)
+        if kind == "ready":
+            return Message(code, sender)
+        box = self.box(obj["box"], "box")
+        a = b = NONE
+        if kind == "declare":
+            a = self.robot_or_none(obj["requester"], "requester")
+            if not isinstance(obj["jointly"], bool):
+                raise Invalid(f"jointly: expected true or false, found {_show(obj['jointly'])}")
+            if obj["jointly"] and a == NONE:
+                raise Invalid("jointly: a declaration for the sender's own task is never jointly")
+            b = JOINTLY if obj["jointly"] else NONE
+        elif kind == "request":
+            types = {v: k for k, v in REQUEST_TYPES.items()}
+            if obj["type"] not in types:
+                raise Invalid(f"type: expected 'heavy' or 'fault', found {_show(obj['type'])}")
+            a, b = types[obj["type"]], self.robot_or_none(obj["partner"], "partner")
+        elif kind in ("accept", "prepared"):
+            a = self.robot(obj["requester"], "requester")
+        elif kind == "start":
+            a = self.robot(obj["helper"], "helper")
+        if a == sender and kind != "request":
+            raise Invalid(f"{kind}: a robot never names itself ({self.scenario.robots[a].name})")
+        if kind == "request" and b == sender:
+            raise Invalid("partner: a robot never names itself as its own helper")
+        return Message(code, sender, box, a, b)
+
+    def behaviour(self, obj: dict[str, Any], robot: int) -> int:
+        task = obj["task"]
+        if task not in ("push", "help"):
+            raise Invalid(f"task: expected 'push' or 'help', found {_show(task)}")
+        box = self.box(obj["box"], "box")
+        if task == "push":
+            if "requester" in obj:
+                raise Invalid("requester: a push behaviour has no requester")
+            return box
+        if "requester" not in obj:
+            raise Invalid("requester: a help behaviour names its requester")
+        k = self.robot(obj["requester"], "requester")
+        if k == robot:
+            raise Invalid("requester: a robot never helps itself")
+        return help_slot(self.scenario, box, k)
+
+    def event(self, obj: dict[str, Any]) -> tuple[int, Event]:
+        kind = obj["kind"]
+        table = _FIELDS[kind]
+        if kind not in ("send", "receive"):
+            self.fields(obj, table, kind)
+        else:
+            for key in ("tick", "robot", "message"):
+                if key not in obj:
+                    raise Invalid(f"{kind}: field {key!r} is missing")
+        tick = _number(obj["tick"], "tick", 1)
+        robot = self.robot(obj["robot"], "robot") if "robot" in table else NONE
+        if kind == "send":
+            return tick, Event(kind, robot, self.message(obj, robot, kind))
+        if kind == "receive":
+            if "from" not in obj:
+                raise Invalid("receive: field 'from' is missing")
+            sender = self.robot(obj["from"], "from")
+            if sender == robot:
+                raise Invalid(f"from: a robot never receives its own broadcast ({obj['from']})")
+            return tick, Event(kind, robot, self.message(obj, sender, kind))
+        if kind in ("activate", "release"):
+            return tick, Event(kind, robot, slot=self.behaviour(obj, robot))
+        if kind == "motivation":
+            value = _number(obj["value"], "value", 0)
+            return tick, Event(kind, robot, slot=self.behaviour(obj, robot), value=value)
+        if kind == "found":
+            return tick, Event(kind, robot, box=self.box(obj["box"], "box"))
+        if kind == "fault":
+            if obj["fault"] == "crash":
+                if "strength" in obj:
+                    raise Invalid("strength: a crash has no strength")
+                return tick, Event(kind, robot)
+            if obj["fault"] != "partial":
+                raise Invalid(f"fault: expected 'crash' or 'partial', found {_show(obj['fault'])}")
+            if "strength" not in obj:
+                raise Invalid("fault: field 'strength' is missing (a partial fault names it)")
+            return tick, Event(kind, robot, value=_number(obj["strength"], "strength", 0))
+        box = self.box(obj["box"], "box")
+        return tick, Event(kind, box=box, value=_number(obj["remaining"], "remaining", 0))
+
+    def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
+        self.fields(obj, _FIELDS["header"], "header")
+        if obj["format"] != FORMAT:
+            raise Invalid(f"format: expected {FORMAT!r}, found {_show(obj['format'])}")
+        if obj["version"] != VERSION or isinstance(obj["version"], bool):
+            raise Invalid(f"version: expected {VERSION}, found {_show(obj['version'])}")
+        if obj["scenario"] != self.scenario.name:
+            raise Invalid(
+                f"scenario: the log is of {_show(obj['scenario'])}, "
+                f"but the scenario given is {self.scenario.name!r}"
+            )
+        if "source" in obj and not isinstance(obj["source"], str):
+            raise Invalid(f"source: expected text, found {_show(obj['source'])}")
+        complete = obj["complete"]
+        if not isinstance(complete, list):
+            raise Invalid(f"complete: expected a list of event kinds, found {_show(complete)}")
+        for kind in complete:
+            if kind == "motivation":
+                raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
+            if kind not in COMPLETABLE:
+                choices = ", ".join(COMPLETABLE)
+                raise Invalid(f"complete: expected kinds among {choices}, found {_show(kind)}")
+        if len(set(complete)) != len(complete):
+            raise Invalid("complete: a kind is listed twice")
+        gaps = obj.get("gaps", [])
+        if not isinstance(gaps, list):
+            raise Invalid(f"gaps: expected a list of [first, last] ticks, found {_show(gaps)}")
+        ranges: list[tuple[int, int]] = []
+        for g in gaps:
+            if not isinstance(g, list) or len(g) != 2:
+                raise Invalid(f"gaps: expected [first, last] ticks, found {_show(g)}")
+            a, b = _number(g[0], "gaps", 1), _number(g[1], "gaps", 1)
+            if a > b:
+                raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
+            if any(a <= d and c <= b for c, d in ranges):
+                raise Invalid(f"gaps: [{a}, {b}] overlaps another gap")
+            ranges.append((a, b))
+        return frozenset(complete), tuple(sorted(ranges))
+
+
+def read_log(path: str | Path, scenario: Scenario) -> Log:
+    """Read an event log of ``scenario`` from a file (spec/event-log.md section 5)."""
+    return parse_log(read_input(path, "the log", LogError), scenario, str(path))
+
+
+def _split(data: bytes, source: str) -> Iterator[tuple[int, dict[str, Any]]]:
+    if not data:
+        raise LogError(f"{source}: the log is empty: expected a header line first")
+    chunks = data.split(b"\n")
+    if chunks[-1]:
+        n = len(chunks)
+        raise LogError(
+            f"{source}:{n}: the last line has no line end: the log was cut off while written"
+        )
+    for number, raw in enumerate(chunks[:-1], 1):
+        try:
+            if len(raw) > MAX_LINE:
+                raise Invalid(f"the line is {len(raw)} bytes long; at most {MAX_LINE} are allowed")
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                raise Invalid("not UTF-8 text") from None
+            if not text.strip():
+                raise Invalid("an empty line: every line is one JSON object")
+            try:
+                obj = json.loads(
+                    text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant
+                )
+            except json.JSONDecodeError as e:
+                raise Invalid(f"not JSON: {e.msg} at column {e.colno}") from None
+            except (ValueError, RecursionError):
+                raise Invalid(
+                    "not JSON this format allows (a number too long or too deep)"
+                ) from None
+            if not isinstance(obj, dict):
+                raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
+            if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
+                kinds = ", ".join(_FIELDS)
+                raise Invalid(f"kind: expected one of {kinds}, found {_show(obj.get('kind'))}")
+        except Invalid as e:
+            raise LogError(f"{source}:{number}: {e}") from None
+        yield number, obj
+
+
+def parse_log(data: bytes, scenario: Scenario, source: str = "<log>") -> Log:
+    """Parse the bytes of an event log; every problem is a ``LogError`` naming the line."""
+    reader = Reader(scenario)
+    lines: list[Line] = []
+    complete: frozenset[str] = frozenset()
+    gaps: tuple[tuple[int, int], ...] = ()
+    end = end_line = None
+    origin = ""
+    last_tick = 0
+    for number, obj in _split(data, source):
+        try:
+            if end is not None:
+                raise Invalid(f"a line after the end line (line {end_line})")
+            if number == 1:
+                if obj["kind"] != "header":
+                    raise Invalid(f"expected the header line first, found a {obj['kind']!r} line")
+                complete, gaps = reader.header(obj)
+                origin = obj.get("source", "")
+                continue
+            if obj["kind"] == "header":
+                raise Invalid("a second header line")
+            if obj["kind"] == "end":
+                reader.fields(obj, _FIELDS["end"], "end")
+                end, end_line = _number(obj["tick"], "tick", 0), number
+                if end < last_tick:
+                    raise Invalid(
+                        f"tick: the end tick {end} is before the last event's {last_tick}"
+                    )
+                continue
+            tick, event = reader.event(obj)
+            if tick < last_tick:
+                raise Invalid(f"tick: {tick} goes back from tick {last_tick} of the line before")
+            last_tick = tick
+            lines.append(Line(number, tick, event, obj))
+        except Invalid as e:
+            raise LogError(f"{source}:{number}: {e}") from None
+    if end is None or end_line is None:
+        last = data.count(b"\n")
+        raise LogError(f"{source}:{last}: the log has no end line: it is truncated")
+    return Log(source, scenario.name, complete, gaps, tuple(lines), end, end_line, origin)
+
+
+def log_lines(
+    scenario: Scenario,
+    ticks: Iterable[tuple[int, list[Event]]],
+    end: int,
+    complete: Iterable[str] = COMPLETABLE,
+    gaps: Iterable[tuple[int, int]] = (),
+    source: str = "",
+) -> list[str]:
+    """The lines of a log: the header, the events of every tick in order, the end."""
+    out = [dumps(header(scenario, complete, gaps, source))]
+    for tick, events in ticks:
+        out.extend(dumps(event_to_json(scenario, tick, e)) for e in events)
+    out.append(dumps({"tick": end, "kind": "end"}))
+    return out

@@ -1,0 +1,293 @@
+"""Event logs (spec/event-log.md): the observation function, the writer, the schema, and the
+reader of untrusted logs (section 5)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model_check.strategies import event_logs
+from reference.events import COMPLETABLE, LogError, dumps, parse_log, read_log
+from reference.scenario import Scenario, load_scenario
+
+from .conftest import LOG_FIELDS, SCENARIO_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+SCHEMA = json.loads((ROOT / "spec" / "event-log.schema.json").read_text())
+TWO = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
+CRASH = load_scenario(SCENARIO_DIR / "two-robots-one-heavy-crash.yaml")
+HEADER = {
+    "kind": "header",
+    "format": "help-alliance-events",
+    "version": 1,
+    "scenario": "two-robots-one-heavy",
+    "complete": ["send"],
+}
+
+
+def text(*lines: object) -> bytes:
+    return "".join(json.dumps(x) + "\n" for x in lines).encode()
+
+
+def error(data: bytes, scenario: Scenario = TWO) -> str:
+    with pytest.raises(LogError) as e:
+        parse_log(data, scenario, "run.jsonl")
+    return str(e.value)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_every_written_line_fits_the_schema_and_reads_back(data: st.DataObject) -> None:
+    """Section 1: what the writer writes, the schema accepts and the reader reads back."""
+    scenario = data.draw(st.sampled_from([TWO, CRASH]))
+    lines = data.draw(event_logs(scenario, max_ticks=25))
+    for line in lines:
+        jsonschema.validate(line, SCHEMA)
+    log = parse_log("".join(dumps(x) for x in lines).encode(), scenario)
+    assert len(log.lines) == len(lines) - 2
+    assert log.end == lines[-1]["tick"]
+    assert log.complete == frozenset(COMPLETABLE)
+
+
+def test_the_worked_example_of_the_spec_is_what_simulate_writes(tmp_path: Path) -> None:
+    """spec/event-log.md section 4 quotes lines of `simulate --seed 1 --log`: they are real."""
+    spec = (ROOT / "spec" / "event-log.md").read_text()
+    quoted = [ln for ln in spec.splitlines() if ln.startswith('{"') and '"tick"' in ln]
+    assert len(quoted) >= 10
+    from model_check.cli import main
+
+    log = tmp_path / "run.jsonl"
+    assert (
+        main(
+            [
+                "simulate",
+                str(SCENARIO_DIR / "two-robots-one-heavy.yaml"),
+                "--quiet",
+                "--log",
+                str(log),
+            ]
+        )
+        == 0
+    )
+    written = [json.loads(x) for x in log.read_text().splitlines()]
+    for line in quoted:
+        assert json.loads(line) in written, line
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        (b"", "the log is empty"),
+        (text(HEADER)[:-1], ":1: the last line has no line end"),
+        (text(HEADER), ":1: the log has no end line: it is truncated"),
+        (b"\xff\xfe\n", ":1: not UTF-8"),
+        (b"{nope\n", ":1: not JSON"),
+        (b"[1, 2]\n", ":1: expected a JSON object, found list"),
+        (b"\n", ":1: an empty line"),
+        (text({"kind": "end", "tick": 0}), ":1: expected the header line first"),
+        (text({**HEADER, "format": "x"}, {"tick": 0, "kind": "end"}), ":1: format: expected"),
+        (text({**HEADER, "version": 2}, {"tick": 0, "kind": "end"}), ":1: version: expected 1"),
+        (text({**HEADER, "scenario": "other"}), "but the scenario given is"),
+        (text({**HEADER, "complete": ["motivation"]}), "motivation cannot be complete"),
+        (text({**HEADER, "complete": ["bogus"]}), "complete: expected kinds among"),
+        (text({**HEADER, "gaps": [[5, 2]]}), "is empty (first > last)"),
+        (text({**HEADER, "gaps": [[1, 4], [3, 6]]}), "overlaps another gap"),
+        (text({**HEADER, "extra": 1}), "unexpected field 'extra'"),
+        (text(HEADER, {"tick": 1, "kind": "teleport"}), ":2: kind: expected one of"),
+        (
+            text(HEADER, {"tick": 1, "kind": "found", "robot": "r9", "box": "b0"}),
+            ":2: robot: expected a robot of the scenario (r0, r1), found 'r9'",
+        ),
+        (text(HEADER, {"tick": 1, "kind": "found", "robot": "r0"}), "field 'box' is missing"),
+        (
+            text(HEADER, {"tick": 1, "kind": "found", "robot": "r0", "box": "b0", "x": 1}),
+            "unexpected field 'x'",
+        ),
+        (
+            text(HEADER, {"tick": 10**12, "kind": "found", "robot": "r0", "box": "b0"}),
+            "tick: expected a whole number in 1..1000000000",
+        ),
+        (
+            text(HEADER, {"tick": 2.0, "kind": "found", "robot": "r0", "box": "b0"}),
+            "tick: expected a whole number, found 2.0",
+        ),
+        (
+            text(HEADER, {"tick": True, "kind": "found", "robot": "r0", "box": "b0"}),
+            "tick: expected a whole number, found true",
+        ),
+        (
+            text(
+                HEADER,
+                {"tick": 3, "kind": "found", "robot": "r0", "box": "b0"},
+                {"tick": 2, "kind": "found", "robot": "r1", "box": "b0"},
+            ),
+            ":3: tick: 2 goes back from tick 3",
+        ),
+        (
+            text(
+                HEADER,
+                {"tick": 3, "kind": "found", "robot": "r0", "box": "b0"},
+                {"tick": 2, "kind": "end"},
+            ),
+            "the end tick 2 is before the last event's 3",
+        ),
+        (
+            text(HEADER, {"tick": 0, "kind": "end"}, {"tick": 0, "kind": "end"}),
+            ":3: a line after the end line",
+        ),
+        (text(HEADER, HEADER), ":2: a second header line"),
+        (
+            text(
+                HEADER,
+                {"tick": 1, "kind": "receive", "robot": "r0", "from": "r0", "message": "ready"},
+            ),
+            "never receives its own broadcast",
+        ),
+        (
+            text(HEADER, {"tick": 1, "kind": "send", "robot": "r0", "message": "shout"}),
+            "message: expected one of ready, declare",
+        ),
+        (
+            text(
+                HEADER,
+                {
+                    "tick": 1,
+                    "kind": "send",
+                    "robot": "r0",
+                    "message": "accept",
+                    "box": "b0",
+                    "requester": "r0",
+                },
+            ),
+            "a robot never names itself",
+        ),
+        (
+            text(
+                HEADER,
+                {
+                    "tick": 1,
+                    "kind": "send",
+                    "robot": "r0",
+                    "message": "request",
+                    "box": "b0",
+                    "type": "light",
+                    "partner": None,
+                },
+            ),
+            "type: expected",
+        ),
+        (
+            text(
+                HEADER,
+                {
+                    "tick": 1,
+                    "kind": "activate",
+                    "robot": "r0",
+                    "task": "help",
+                    "box": "b0",
+                    "requester": "r0",
+                },
+            ),
+            "a robot never helps itself",
+        ),
+        (
+            text(
+                HEADER,
+                {
+                    "tick": 1,
+                    "kind": "activate",
+                    "robot": "r0",
+                    "task": "push",
+                    "box": "b0",
+                    "requester": "r1",
+                },
+            ),
+            "a push behaviour has no requester",
+        ),
+        (
+            text(HEADER, {"tick": 1, "kind": "fault", "robot": "r0", "fault": "partial"}),
+            "'strength' is missing",
+        ),
+        (b'{"kind": "header", "kind": "end"}\n', "field 'kind' appears twice"),
+        (b'{"kind": "header", "version": NaN}\n', "NaN is not a number this format allows"),
+        (b"[" * 100000 + b"\n", "the line is 100000 bytes long"),
+        (b"[" * 60000 + b"\n", "not JSON"),
+        (b"\x00\x01\x02garbage\n", "not JSON"),
+    ],
+)
+def test_bad_logs_name_the_line_and_what_was_expected(data: bytes, needle: str) -> None:
+    """Section 5: every malformed log is a LogError naming the file and the line."""
+    message = error(data)
+    assert message.startswith("run.jsonl:"), message
+    assert needle in message, message
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=400))
+def test_the_reader_never_crashes_on_bytes(data: bytes) -> None:
+    """Section 5: any bytes at all are a log or a LogError, never another exception."""
+    message = "fuzz.jsonl"
+    try:
+        parse_log(data, TWO, "fuzz.jsonl")
+    except LogError as e:
+        message = str(e)
+    assert message.startswith("fuzz.jsonl")
+
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(-5, 30) | st.text(max_size=8),
+    lambda inner: (
+        st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
+    max_leaves=8,
+)
+FIELDS = st.sampled_from(LOG_FIELDS)
+VALUES = st.one_of(
+    st.sampled_from(
+        [
+            "r0",
+            "r1",
+            "b0",
+            "send",
+            "receive",
+            "activate",
+            "found",
+            "moved",
+            "push",
+            "help",
+            "request",
+            "declare",
+            "heavy",
+            "crash",
+        ]
+    ),
+    st.integers(0, 5),
+    st.none(),
+    st.booleans(),
+    JSON,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.dictionaries(FIELDS, VALUES, max_size=7), max_size=5))
+def test_the_reader_and_the_schema_agree_on_event_lines(objs: list[dict[str, object]]) -> None:
+    """A line the reader takes is one the schema accepts (the reader checks more: ids)."""
+    for obj in objs:
+        data = text(HEADER, obj, {"tick": 10, "kind": "end"})
+        try:
+            parse_log(data, TWO)
+        except LogError:
+            continue
+        jsonschema.validate(obj, SCHEMA)
+
+
+def test_read_log_names_unreadable_files(tmp_path: Path) -> None:
+    with pytest.raises(LogError, match="no such file"):
+        read_log(tmp_path / "absent.jsonl", TWO)
+    with pytest.raises(LogError, match="it is a directory"):
+        read_log(tmp_path, TWO)

@@ -1,0 +1,379 @@
+"""The conformance oracle (spec/conformance.md): vectors, explanations, the API, the command
+line, and the fuzz test that it never crashes and never calls a contradiction conforming."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model_check.explore import Bounds
+from model_check.oracle import Divergence, Oracle, _may_match, conform
+from model_check.strategies import event_logs, runs, scenarios
+from model_check.vectors import FOLDER, manifest, vectors
+from reference.events import COMPLETABLE, Event, LogError, dumps, observe, parse_log, read_log
+from reference.model import Message, choices, initial, iter_choices, step
+from reference.scenario import Scenario, load_scenario
+
+from .conftest import LOG_FIELDS, SCENARIO_DIR, cli
+
+ROOT = Path(__file__).resolve().parent.parent
+EXPECTED = [json.loads(x) for x in (FOLDER / "expected.jsonl").read_text().splitlines()]
+SCENARIOS = {p.stem: load_scenario(p) for p in sorted(SCENARIO_DIR.glob("*.yaml"))}
+THREE = SCENARIOS["three-robots-one-heavy"]
+FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def judge(scenario: Scenario, lines: list[dict[str, Any]], bounds: Bounds = Bounds()) -> Any:
+    data = "".join(dumps(x) for x in lines).encode()
+    return conform(scenario, parse_log(data, scenario, "log.jsonl"), bounds)
+
+
+# --- section 5: the vectors ------------------------------------------------------------------
+def test_the_vectors_regenerate_identically() -> None:
+    """traces/conformance/ holds exactly what model_check/vectors.py writes, and nothing else."""
+    made = vectors()
+    for v in made:
+        kept = FOLDER / v.name
+        assert kept.exists(), f"missing {v.name}: run python -m model_check.vectors"
+        assert kept.read_text() == v.text, f"{v.name} differs from what vectors.py writes"
+    assert (FOLDER / "expected.jsonl").read_text() == manifest(made)
+    assert {p.name for p in FOLDER.glob("*.jsonl")} == {v.name for v in made} | {"expected.jsonl"}
+
+
+def test_every_scenario_has_conforming_and_diverging_vectors() -> None:
+    """Section 5: each standard scenario has simulator logs in full and partial observation,
+    and logs of implementation bugs."""
+    for name in SCENARIOS:
+        rows = [r for r in EXPECTED if r["log"].startswith(name + ".")]
+        verdicts = Counter(r["verdict"] for r in rows if r["scenario"].endswith(f"/{name}.yaml"))
+        assert verdicts["conforms"] == 6, name
+        assert verdicts["diverges"] >= 3, name
+    bugs = {r["log"].split(".")[-2] for r in EXPECTED if r["verdict"] == "diverges"}
+    assert bugs == {
+        "wrong-factor",
+        "missing-reset",
+        "two-helpers",
+        "never-rebroadcast",
+        "out-of-order",
+        "acted-on-lost",
+    }
+
+
+@pytest.mark.parametrize("row", EXPECTED, ids=[r["log"] for r in EXPECTED])
+def test_every_vector_gets_its_expected_verdict(row: dict[str, Any]) -> None:
+    scenario = load_scenario(ROOT / row["scenario"])
+    verdict = conform(scenario, read_log(FOLDER / row["log"], scenario), Bounds(max_seconds=120))
+    assert verdict.status == row["verdict"], verdict.report(row["log"])
+    if row["verdict"] == "diverges":
+        assert verdict.divergence is not None
+        assert verdict.divergence.tick == row["tick"], verdict.report(row["log"])
+        assert verdict.divergence.why, "a divergence says why"
+
+
+# --- section 3: explanations -----------------------------------------------------------------
+def test_the_example_of_the_spec_is_the_oracles_own_words() -> None:
+    """spec/conformance.md section 3 quotes a report: it is what the oracle prints."""
+    spec = (ROOT / "spec" / "conformance.md").read_text()
+    block = spec.split("a log of an implementation\nthat forgot the impatience reset")[1]
+    quoted = block.split("```")[1].strip("\n").splitlines()
+    log = FOLDER / "three-robots-one-heavy.missing-reset.jsonl"
+    verdict = conform(THREE, read_log(log, THREE))
+    assert verdict.divergence is not None
+    assert verdict.divergence.report() == quoted
+
+
+def _full_log(scenario: Scenario, seed: int) -> list[dict[str, Any]]:
+    return [json.loads(x) for x in (FOLDER / f"{scenario.name}.seed{seed}.full.jsonl").open()]
+
+
+def test_a_wrong_factor_is_named_with_the_factors_of_equation_1() -> None:
+    """An activation the model does not make: the report gives the motivation and theta."""
+    lines = _full_log(THREE, 1)
+    at = next(i for i, x in enumerate(lines) if x["kind"] == "activate" and x["task"] == "help")
+    fake = dict(lines[at], tick=lines[at]["tick"] - 1)
+    before = next(i for i, x in enumerate(lines) if x.get("tick") == fake["tick"])
+    lines.insert(before, fake)
+    verdict = judge(THREE, lines)
+    d = verdict.divergence
+    assert verdict.status == "diverges"
+    assert d is not None
+    assert d.line == before + 1
+    assert d.says.startswith(f"the log says {fake['robot']} activated help")
+    assert any("equation (1)" in w and "theta = 6" in w for w in d.why)
+
+
+def test_an_event_after_the_mission_is_a_divergence() -> None:
+    lines = _full_log(SCENARIOS["two-robots-one-heavy"], 1)
+    end = lines[-1]["tick"]
+    lines[-1:] = [
+        {"tick": end + 2, "robot": "r0", "kind": "send", "message": "ready"},
+        {"tick": end + 2, "kind": "end"},
+    ]
+    d = judge(SCENARIOS["two-robots-one-heavy"], lines).divergence
+    assert d is not None
+    assert d.tick == end + 2
+    assert "after the mission ended" in d.says
+    quiet = _full_log(SCENARIOS["two-robots-one-heavy"], 1)
+    quiet[-1] = {"tick": end + 5, "kind": "end"}
+    assert judge(SCENARIOS["two-robots-one-heavy"], quiet).status == "conforms"
+
+
+# --- section 4: the API ----------------------------------------------------------------------
+def test_feed_raises_at_the_tick_that_has_no_run() -> None:
+    """Oracle.feed judges a tick as soon as a later one begins and raises the divergence."""
+    row = next(r for r in EXPECTED if r["log"] == "three-robots-one-heavy.missing-reset.jsonl")
+    lines = [json.loads(x) for x in (FOLDER / row["log"]).open()]
+    oracle = Oracle(THREE)
+    raised = None
+    for line in lines[1:-1]:
+        try:
+            oracle.feed(line)
+        except Divergence as d:
+            raised = d
+            break
+    assert raised is not None
+    assert raised.tick == row["tick"]
+    assert line["tick"] == row["tick"] + 1, "raised when the next tick began"
+    good = Oracle(THREE)
+    for line in _full_log(THREE, 2)[1:-1]:
+        good.feed(line)
+    verdict = good.finish(_full_log(THREE, 2)[-1]["tick"])
+    assert verdict.status == "conforms"
+    assert verdict.exit_code == 0
+
+
+def test_feed_refuses_malformed_events() -> None:
+    oracle = Oracle(THREE)
+    with pytest.raises(LogError, match="robot: expected a robot"):
+        oracle.feed({"tick": 1, "kind": "found", "robot": "r7", "box": "b0"})
+    oracle.feed(
+        {"tick": 2, "kind": "motivation", "robot": "r0", "task": "push", "box": "b0", "value": 4}
+    )
+    with pytest.raises(LogError, match="goes back"):
+        oracle.feed({"tick": 1, "kind": "found", "robot": "r0", "box": "b0"})
+
+
+# --- section 2: every run of the model conforms, in any observation ---------------------------
+@FUZZ
+@given(st.data())
+def test_every_run_of_the_model_conforms(data: st.DataObject) -> None:
+    """A log of any model run conforms, in full and with kinds or ticks left out."""
+    scenario = data.draw(scenarios(max_robots=3, max_boxes=2))
+    lines = data.draw(event_logs(scenario, max_ticks=20))
+    assert judge(scenario, lines).status == "conforms"
+    hidden = data.draw(st.sets(st.sampled_from(COMPLETABLE)))
+    end = lines[-1]["tick"]
+    gap = data.draw(st.none() | st.tuples(st.integers(1, 20), st.integers(0, 2)))
+    header = dict(lines[0], complete=[k for k in COMPLETABLE if k not in hidden])
+    if gap is not None:
+        header["gaps"] = [[gap[0], gap[0] + gap[1]]]
+    kept = [x for x in lines[1:-1] if x["kind"] not in hidden or data.draw(st.booleans())]
+    verdict = judge(scenario, [header, *kept, lines[-1]], Bounds(max_seconds=30))
+    assert verdict.status in ("conforms", "unknown"), verdict.report("log")
+    assert end == verdict.ticks or verdict.status == "unknown"
+
+
+@FUZZ
+@given(st.data())
+def test_the_shortcuts_never_skip_a_matching_choice(data: st.DataObject) -> None:
+    """spec/conformance.md section 2: the prefilter and may_deliver keep every choice whose
+    events are the tick's receptions and search ends."""
+    scenario = data.draw(scenarios(max_robots=3, max_boxes=2))
+    walked = data.draw(runs(scenario, max_ticks=12))
+    state = walked[-1][1] if walked else initial(scenario)
+    for choice in choices(scenario, state):
+        sent: list[Message] = []
+        after = step(scenario, state, choice, sent=sent)
+        events = observe(scenario, state, choice, after, sent)
+        got: Counter[tuple[int, Message | None]] = Counter(
+            (e.robot, e.msg) for e in events if e.kind == "receive"
+        )
+        found = {e.robot for e in events if e.kind == "found"}
+        assert _may_match(state, choice, {"receive", "found"}, got, found)
+        if not choice.faults:
+            allowed = iter_choices(scenario, state, lambda c, w=set(got): (c.receiver, c.msg) in w)
+            assert choice in list(allowed)
+
+
+# --- section 6 of the issue: untrusted input; never "conforms" of a contradiction -------------
+CONTRADICTIONS = ("motivation-above-theta", "activated-twice", "received-unsent")
+
+
+def _contradict(scenario: Scenario, lines: list[dict[str, Any]], how: str, at: int) -> int | None:
+    """Insert one line no run of the model can explain at tick ``at`` (at most the end
+    tick); its tick, or None."""
+    events = lines[1:-1]
+    at = min(at, lines[-1]["tick"])
+    if at == 0:
+        return None
+    robot = scenario.robots[0].name
+    box = scenario.boxes[0].name
+    if how == "motivation-above-theta":
+        theta = scenario.robots[0].params.theta
+        line = {
+            "tick": at,
+            "robot": robot,
+            "kind": "motivation",
+            "task": "push",
+            "box": box,
+            "value": theta + 1,
+        }
+    elif how == "activated-twice":
+        found = [x for x in events if x["kind"] == "activate"]
+        if not found:
+            return None
+        line = dict(found[0])
+        at = line["tick"]
+    else:
+        sent = any(x["kind"] == "send" and x["message"] == "done" for x in events)
+        if sent or scenario.n < 2:
+            return None
+        line = {
+            "tick": at,
+            "robot": robot,
+            "kind": "receive",
+            "from": scenario.robots[1].name,
+            "message": "done",
+            "box": box,
+        }
+    where = next(i for i, x in enumerate(lines) if i > 0 and (x["tick"] > at or x["kind"] == "end"))
+    lines.insert(where, line)
+    return at
+
+
+@FUZZ
+@given(st.data())
+def test_conform_never_calls_a_contradiction_conforming(data: st.DataObject) -> None:
+    """A log of a model run with one impossible line inserted diverges at that line's tick."""
+    scenario = data.draw(scenarios(max_robots=3, max_boxes=2))
+    lines = data.draw(event_logs(scenario, max_ticks=15))
+    how = data.draw(st.sampled_from(CONTRADICTIONS))
+    tick = _contradict(scenario, lines, how, data.draw(st.integers(1, 16)))
+    if tick is None:
+        return
+    verdict = judge(scenario, lines)
+    assert verdict.status == "diverges", (how, verdict.report("log"))
+    assert verdict.divergence is not None
+    assert verdict.divergence.tick == tick
+
+
+VALUES = st.one_of(
+    st.sampled_from(["r0", "r1", "b0", "push", "help", "request", "ready", "declare", "heavy"]),
+    st.integers(0, 8),
+    st.none(),
+    st.booleans(),
+)
+
+
+@st.composite
+def event_dicts(draw: st.DrawFn) -> dict[str, Any]:
+    kind = draw(
+        st.sampled_from(
+            ["send", "receive", "activate", "release", "found", "fault", "moved", "motivation"]
+        )
+    )
+    obj: dict[str, Any] = {"tick": draw(st.integers(1, 6)), "kind": kind}
+    optional = [f for f in LOG_FIELDS if f not in ("tick", "kind")]
+    for key in draw(st.sets(st.sampled_from(optional))):
+        obj[key] = draw(VALUES)
+    return obj
+
+
+@FUZZ
+@given(st.lists(event_dicts(), max_size=12), st.sampled_from(sorted(COMPLETABLE)))
+def test_conform_never_crashes(objs: list[dict[str, Any]], complete: str) -> None:
+    """Any log, valid or not, gets a LogError or a verdict; nothing else escapes."""
+    scenario = SCENARIOS["two-robots-one-heavy-lossy"]
+    objs.sort(key=lambda o: o["tick"])
+    header = {
+        "kind": "header",
+        "format": "help-alliance-events",
+        "version": 1,
+        "scenario": scenario.name,
+        "complete": [complete],
+    }
+    data = "".join(dumps(x) for x in [header, *objs, {"tick": 6, "kind": "end"}]).encode()
+    try:
+        log = parse_log(data, scenario)
+    except LogError:
+        return
+    verdict = conform(scenario, log, Bounds(max_seconds=20))
+    assert verdict.status in ("conforms", "diverges", "unknown")
+
+
+# --- the command line -------------------------------------------------------------------------
+def test_conform_exit_codes_json_and_itf(tmp_path: Path) -> None:
+    """README: 0 conforms, 1 diverges, 2 bad input or a bound; ITF traces are judged too."""
+    three = str(SCENARIO_DIR / "three-robots-one-heavy.yaml")
+    good = str(FOLDER / "three-robots-one-heavy.seed1.full.jsonl")
+    bad = str(FOLDER / "three-robots-one-heavy.missing-reset.jsonl")
+    assert cli("conform", three, good).returncode == 0
+    done = cli("conform", three, bad, "--json")
+    assert done.returncode == 1
+    verdict = json.loads(done.stdout)
+    assert verdict["verdict"] == "diverges"
+    assert verdict["divergence"]["line"] == 96
+    bounded = cli("conform", three, good, "--max-states", "5")
+    assert bounded.returncode == 2
+    assert "unknown" in bounded.stdout
+    other = cli("conform", str(SCENARIO_DIR / "two-robots-one-heavy.yaml"), good)
+    assert other.returncode == 2
+    assert "but the scenario given is" in other.stderr
+    trace = tmp_path / "run.itf.json"
+    assert cli("simulate", three, "--quiet", "--out", str(trace)).returncode == 0
+    assert cli("conform", three, str(trace)).returncode == 0
+    doc = json.loads(trace.read_text())
+    doc["states"][3]["robots"]["r1"]["m"][0] += 1
+    trace.write_text(json.dumps(doc))
+    tampered = cli("conform", three, str(trace))
+    assert tampered.returncode == 1
+    assert "state 3" in tampered.stdout
+    truncated = tmp_path / "cut.jsonl"
+    truncated.write_bytes(Path(good).read_bytes()[:-30])
+    cut = cli("conform", three, str(truncated))
+    assert cut.returncode == 2
+    assert "cut.jsonl:" in cut.stderr
+    assert "Traceback" not in cut.stderr
+
+
+def test_simulate_log_is_a_conforming_log(tmp_path: Path) -> None:
+    for name in ("two-robots-one-heavy-crash", "three-robots-partial-fault-lossy"):
+        log = tmp_path / f"{name}.jsonl"
+        cli(
+            "simulate",
+            str(SCENARIO_DIR / f"{name}.yaml"),
+            "--seed",
+            "4",
+            "--quiet",
+            "--log",
+            str(log),
+        )
+        scenario = SCENARIOS[name]
+        assert conform(scenario, read_log(log, scenario)).status == "conforms"
+
+
+def test_mutant_logs_diverge_where_the_mutant_differs() -> None:
+    """The vectors' construction, checked once more on a scenario with a partial fault."""
+    scenario = dataclasses.replace(SCENARIOS["three-robots-partial-fault"], mutant="no-help")
+    from model_check.vectors import simulate
+
+    run = simulate(scenario, 1)
+    assert run.first_difference is not None
+    lines = [json.loads(x) for x in _log_text(scenario, run.events, run.end)]
+    verdict = judge(SCENARIOS["three-robots-partial-fault"], lines)
+    assert verdict.divergence is not None
+    assert verdict.divergence.tick == run.first_difference
+
+
+def _log_text(scenario: Scenario, events: list[tuple[int, list[Event]]], end: int) -> list[str]:
+    from reference.events import log_lines
+
+    model = dataclasses.replace(scenario, mutant="")
+    return log_lines(model, events, end)
