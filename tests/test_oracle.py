@@ -377,3 +377,11 @@ def _log_text(scenario: Scenario, events: list[tuple[int, list[Event]]], end: in
 
     model = dataclasses.replace(scenario, mutant="")
     return log_lines(model, events, end)
+
+
+def test_the_readme_example_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """README, "For implementers": the Python example is real code."""
+    readme = (ROOT / "README.md").read_text()
+    code = readme.split("```python\n")[1].split("```")[0]
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {})
