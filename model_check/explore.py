@@ -21,7 +21,17 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from reference.model import Choice, Memo, State, choices, initial, is_terminal, step
+from reference.model import (
+    Choice,
+    Memo,
+    State,
+    choices,
+    initial,
+    is_terminal,
+    pack,
+    step,
+    unpack,
+)
 from reference.scenario import Scenario
 
 Successor = tuple[int, Choice, State, int, bool]
@@ -144,9 +154,18 @@ def explore(
         graph.terminal.append(is_terminal(state))
         return new, True
 
+    def enqueue(v: int, state: State) -> None:
+        # Packed, a waiting state costs a tenth of its tuples; a state whose values do not
+        # fit 16 bits (the no-saturation mutant) waits as it is.
+        try:
+            queue.append((v, pack(state)))
+        except OverflowError:
+            queue.append((v, state))
+
     s0 = initial(scenario)
     add(s0, -1, -1, 0)
-    queue: deque[tuple[int, State]] = deque([(0, s0)])
+    queue: deque[tuple[int, State | bytes]] = deque()
+    enqueue(0, s0)
     next_check = 0
     next_report = started + 2.0
     try:
@@ -168,7 +187,8 @@ def explore(
             if stop is not None and stop():
                 graph.stopped = "decided"
                 break
-            u, state = queue.popleft()
+            u, waiting = queue.popleft()
+            state = unpack(scenario, waiting) if isinstance(waiting, bytes) else waiting
             depth = graph.depth[u]
             if (
                 bounds.max_depth is not None
@@ -183,7 +203,7 @@ def explore(
                 nxt = step(scenario, state, choice, memo=memo)
                 v, is_new = add(nxt, u, k, depth + 1)
                 if is_new:
-                    queue.append((v, nxt))
+                    enqueue(v, nxt)
                 graph.succ.append(v)
                 found.append((k, choice, nxt, v, is_new))
             graph.transitions += len(found)

@@ -251,6 +251,8 @@ class Oracle:
             return self._verdict("diverges", divergence=d)
         except BoundHit as b:
             return self._verdict("unknown", bound=str(b))
+        except KeyboardInterrupt:
+            return self._verdict("unknown", bound=f"interrupted at tick {self.tick + 1}")
         return self._verdict("conforms")
 
     def _verdict(
@@ -720,6 +722,8 @@ def conform(scenario: Scenario, log: Log, bounds: Bounds = Bounds()) -> Verdict:
         return oracle._verdict("diverges", divergence=d)
     except BoundHit as b:
         return oracle._verdict("unknown", bound=str(b))
+    except KeyboardInterrupt:  # Ctrl-C ends the search like a bound, as it does for check
+        return oracle._verdict("unknown", bound=f"interrupted at tick {oracle.tick + 1}")
     return oracle.finish(log.end, log.end_line)
 
 

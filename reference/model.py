@@ -14,6 +14,7 @@ States are nested NamedTuples of ints: immutable, hashable, comparable, and chea
 from __future__ import annotations
 
 import itertools
+from array import array
 from collections.abc import Callable, Iterator
 from typing import NamedTuple
 
@@ -263,6 +264,63 @@ def initial(scenario: Scenario) -> State:
 def is_terminal(state: State) -> bool:
     """The mission is over: every box is at the wall, or no robot is left (spec/model.md 5)."""
     return not any(state.remaining) or not any(state.alive)
+
+
+# --- a compact encoding, for the explorer's queue ------------------------------------------------
+_SCALARS = 8  # behaviour, phase, elapsed, active_age, send_age, partner, partner_age, rtype
+
+
+def pack(state: State) -> bytes:
+    """The state as a flat array of small ints, one byte each (two when a value needs it),
+    after a byte naming the width: a fraction of the memory of the tuples, for states that
+    wait in a queue. ``unpack`` gives back an equal state; OverflowError when a value does
+    not fit 16 bits (only the no-saturation mutant's unbounded motivations)."""
+    flat: list[int] = []
+    for r in state.robots:
+        flat.extend((r.behaviour, r.phase, r.elapsed, r.active_age, r.send_age))
+        flat.extend((r.partner, r.partner_age, r.rtype))
+        for part in (r.m, r.done, r.by, r.age, r.tenure, r.req_age, r.req_partner):
+            flat.extend(part)
+        flat.extend(r.req_type)
+        flat.extend(r.reset_age)
+    for part in (state.remaining, state.strength, state.alive, state.fired):
+        flat.extend(part)
+    flat.extend((state.losses_left, state.clock, len(state.channel)))
+    for c in state.channel:
+        flat.extend((c.receiver, c.age, *c.msg))
+    for code in "bh":
+        try:
+            return code.encode() + array(code, flat).tobytes()
+        except OverflowError:
+            continue
+    raise OverflowError("a state value does not fit 16 bits")
+
+
+def unpack(scenario: Scenario, data: bytes) -> State:
+    """The state ``pack`` encoded, rebuilt for ``scenario`` (which fixes every length)."""
+    flat = array(chr(data[0]))
+    flat.frombytes(data[1:])
+    n, m = scenario.n, scenario.m
+    slots, pairs = m + m * n, m * n
+    lengths = (slots, m, slots, slots, slots, pairs, pairs, pairs, pairs)
+    at = 0
+
+    def take(k: int) -> tuple[int, ...]:
+        nonlocal at
+        at += k
+        return tuple(flat[at - k : at])
+
+    robots = [RobotState._make((*take(_SCALARS), *(take(k) for k in lengths))) for _ in range(n)]
+    remaining, strength, alive = take(m), take(n), take(n)
+    fired = take(len(scenario.faults))
+    losses_left, clock, copies = take(3)
+    channel = []
+    for _ in range(copies):
+        receiver, copy_age, *fields = take(7)
+        channel.append(Copy(receiver, Message._make(fields), copy_age))
+    return State(
+        tuple(robots), remaining, strength, alive, fired, tuple(channel), losses_left, clock
+    )
 
 
 # --- the environment ------------------------------------------------------------------------------

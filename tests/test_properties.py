@@ -24,8 +24,10 @@ from reference.model import (
     initial,
     is_terminal,
     options,
+    pack,
     slot_task,
     step,
+    unpack,
 )
 from reference.scenario import Scenario
 from reference.simulate import draw
@@ -158,3 +160,16 @@ def test_a_heavy_box_never_moves_with_one_pusher(sc: Scenario, rng: random.Rando
                 assert len(who) == 2
                 assert {after.robots[i].phase for i in who} == {P_JOINT, P_H_JOINT}
                 assert sum(after.strength[i] for i in who) >= box.weight
+
+
+@RUNS
+@given(st.data())
+def test_pack_gives_back_an_equal_state(data: st.DataObject) -> None:
+    """reference.model.pack/unpack (the explorer's queue): every reachable state round-trips."""
+    sc = data.draw(scenarios())
+    state = initial(sc)
+    for _ in range(data.draw(st.integers(0, 25))):
+        assert unpack(sc, pack(state)) == state
+        if is_terminal(state):
+            break
+        state = step(sc, state, data.draw(st.sampled_from(choices(sc, state))))
