@@ -56,7 +56,7 @@ LADDER_LOSSES = range(2)
 SKIPPED = "skipped: smaller rung hit the limit"
 EXHAUSTIVE = "exhaustive"
 SCC_REPEATS = 3
-# The explorer looks at the clock every 256 expansions, and one expansion of a large rung can
+# The explorer looks at the clock between expansions, and one expansion of a large rung can
 # take minutes (its choices multiply with the copies in flight); an alarm this much later ends it.
 ALARM_GRACE = 1.0
 

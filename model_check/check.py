@@ -10,7 +10,7 @@ a bound that was hit makes it ``unknown`` and names the bound (spec/checking.md 
 from __future__ import annotations
 
 from array import array
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from model_check.explore import Bounds, Graph, Successor, explore
@@ -66,24 +66,27 @@ def check(
         if p.state is not None and not p.state(scenario, s0):
             violated(p, [], "state 0 breaks it")
 
-    def visit(graph: Graph, u: int, state: State, succ: list[Successor]) -> None:
+    def visit(graph: Graph, u: int, state: State, succ: Iterator[Successor]) -> None:
+        # One pass over the successors: each safety property is judged on each successor
+        # once, and its first violation in choice order is the one kept.
         path: list[int] | None = None
-        for p in safety:
-            if p.name in found:
-                continue
-            if p.state is not None:
-                for _, _, nxt, v, new in succ:
+        undecided = [p for p in safety if p.name not in found and p.kind != "deadlock"]
+        count = 0
+        for k, choice, nxt, v, new in succ:
+            count += 1
+            for p in undecided:
+                if p.name in found:
+                    continue
+                if p.state is not None:
                     if new and not p.state(scenario, nxt):
                         at = graph.path(v)
                         violated(p, at, f"state {len(at)} breaks it")
-                        break
-            elif p.step is not None:
-                for k, choice, nxt, _, _ in succ:
-                    if not p.step(scenario, state, choice, nxt):
-                        path = path if path is not None else graph.path(u)
-                        violated(p, [*path, k], f"step {len(path) + 1} breaks it")
-                        break
-            elif p.kind == "deadlock" and not succ and not is_terminal(state):
+                elif p.step is not None and not p.step(scenario, state, choice, nxt):
+                    path = path if path is not None else graph.path(u)
+                    violated(p, [*path, k], f"step {len(path) + 1} breaks it")
+        stuck_here = not count and not is_terminal(state)
+        for p in safety:
+            if p.kind == "deadlock" and p.name not in found and stuck_here:
                 path = path if path is not None else graph.path(u)
                 violated(p, path, f"state {len(path)} has no successor")
         terminal = is_terminal(state)

@@ -18,7 +18,7 @@ import os
 import time
 from array import array
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from reference.model import (
@@ -36,8 +36,11 @@ from reference.scenario import Scenario
 
 Successor = tuple[int, Choice, State, int, bool]
 """(choice index, choice, next state, its id, whether this step found it first)."""
-Visit = Callable[["Graph", int, State, list[Successor]], None]
-"""Called once per expanded state: (graph, its id, the state, its successors)."""
+Visit = Callable[["Graph", int, State, Iterator[Successor]], None]
+"""Called once per expanded state: (graph, its id, the state, its successors). The
+successors come one by one, in choice order, each stepped as it is asked for, so a state
+with thousands of them never holds them all; what the visit leaves unread the explorer
+steps through after it."""
 
 
 @dataclass(frozen=True)
@@ -173,8 +176,9 @@ def explore(
             if bounds.max_states is not None and graph.states >= bounds.max_states:
                 graph.stopped = "max-states"  # and states are left to expand
                 break
-            if graph.expanded >= next_check:
-                next_check = graph.expanded + 256
+            # Every 1024 steps, not expansions: one state may have thousands of successors.
+            if graph.transitions >= next_check:
+                next_check = graph.transitions + 1024
                 reason = _bound_hit(graph, bounds, started)
                 if reason is not None:
                     graph.stopped = reason
@@ -197,19 +201,24 @@ def explore(
             ):
                 graph.stopped = "max-depth"  # BFS: every shallower state is expanded
                 break
-            found: list[Successor] = []
-            memo: Memo = {}
-            for k, choice in enumerate(choices(scenario, state)):
-                nxt = step(scenario, state, choice, memo=memo)
-                v, is_new = add(nxt, u, k, depth + 1)
-                if is_new:
-                    enqueue(v, nxt)
-                graph.succ.append(v)
-                found.append((k, choice, nxt, v, is_new))
-            graph.transitions += len(found)
-            graph.succ_start.append(len(graph.succ))
+
+            def expand(state: State = state, u: int = u, depth: int = depth) -> Iterator[Successor]:
+                memo: Memo = {}
+                for k, choice in enumerate(choices(scenario, state)):
+                    nxt = step(scenario, state, choice, memo=memo)
+                    v, is_new = add(nxt, u, k, depth + 1)
+                    if is_new:
+                        enqueue(v, nxt)
+                    graph.succ.append(v)
+                    graph.transitions += 1
+                    yield k, choice, nxt, v, is_new
+
+            successors = expand()
             if visit is not None:
-                visit(graph, u, state, found)
+                visit(graph, u, state, successors)
+            for _ in successors:
+                pass
+            graph.succ_start.append(len(graph.succ))
     except KeyboardInterrupt:
         graph.stopped = "interrupted"
     graph.seconds = time.monotonic() - started
