@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 from model_check.counterexample import confirm, read_trace
@@ -82,7 +82,7 @@ class Divergence(Exception):
     says: str
     allowed: list[str]
     why: list[str]
-    runs: int
+    runs: int  # frontier states before the tick: the model states that explain every line before
     where: str = "line"  # "state" for an ITF trace
 
     def __str__(self) -> str:
@@ -106,7 +106,7 @@ class Divergence(Exception):
             "says": self.says,
             "allowed": self.allowed,
             "why": self.why,
-            "runs_before": self.runs,
+            "frontier_before": self.runs,
         }
 
 
@@ -116,7 +116,7 @@ class Verdict:
 
     status: str
     ticks: int
-    runs: int  # distinct model states that explain the whole log (0 unless conforms)
+    end_states: int  # distinct model states at the end of the runs found (0 unless conforms)
     widest: int  # the largest frontier along the way
     steps: int  # model steps taken
     seconds: float
@@ -137,18 +137,18 @@ class Verdict:
             return [
                 f"{log}: unknown: a bound was hit ({self.bound}); judged up to tick {self.ticks}"
             ]
-        runs = "one run of the model" if self.runs == 1 else f"{self.runs} runs of the model"
+        ends = "1 model state" if self.end_states == 1 else f"{self.end_states} model states"
         return [
-            f"{log}: conforms: {self.ticks} ticks, explained by {runs} "
-            f"(widest search {self.widest} states, {self.steps} model steps, "
-            f"{self.seconds:.2f} s)"
+            f"{log}: conforms: {self.ticks} ticks, a run of the model explains every line "
+            f"({ends} at the end; widest search {self.widest} states, {self.steps} model "
+            f"steps, {self.seconds:.2f} s)"
         ]
 
     def to_json(self) -> dict[str, Any]:
         return {
             "verdict": self.status,
             "ticks": self.ticks,
-            "runs": self.runs,
+            "end_states": self.end_states,
             "widest_frontier": self.widest,
             "model_steps": self.steps,
             "seconds": round(self.seconds, 3),
@@ -157,16 +157,16 @@ class Verdict:
         }
 
 
-@dataclass(order=True)
+@dataclass
 class _Failure:
     """Where one candidate step first disagrees with the log: the higher ``position`` the
     further it got. ``position`` is a line number, or the last line of the tick + 0.5 for an
     event the model has and a complete log lacks."""
 
     position: float
-    line: int = field(compare=False)
-    problem: str = field(compare=False)  # "unlogged", "missing", "value", "over"
-    event: Event = field(compare=False)
+    line: int
+    problem: str  # "unlogged", "missing", "value", "over"
+    event: Event
 
 
 @dataclass
@@ -349,15 +349,12 @@ class Oracle:
         wanted_found = {ln.event.robot for ln in lines if ln.event.kind == "found"}
         memo: Memo = {}
         may_deliver = None
-        # A copy to a robot that crashes in the tick shows no reception even when delivered,
-        # so the receptions pin the deliveries down only when no fault can fire.
-        if prefilter and "receive" in complete and not options(self.scenario, node.state).faults:
-            wanted = {(robot, msg) for robot, msg in wanted_receive}
+        if prefilter and "receive" in complete:
+            may_deliver = _deliverable(self.scenario, node.state, set(wanted_receive))
 
-            def may_deliver(c: Copy) -> bool:
-                return (c.receiver, c.msg) in wanted
-
-        for choice in iter_choices(self.scenario, node.state, may_deliver):
+        for tried, choice in enumerate(iter_choices(self.scenario, node.state, may_deliver)):
+            if tried % 256 == 255:
+                self._check_bounds(t)  # choices the prefilter skips take time too
             if prefilter and not _may_match(
                 node.state, choice, complete, wanted_receive, wanted_found
             ):
@@ -365,8 +362,6 @@ class Oracle:
             sent: list[Message] = []
             after = step(self.scenario, node.state, choice, memo=memo, sent=sent)
             self.steps += 1
-            if self.steps % 256 == 0:
-                self._check_bounds(t)
             events = observe(self.scenario, node.state, choice, after, sent)
             failure = next(_mismatches(events, after, lines, complete, after_block, False), None)
             yield _Candidate(node, choice, after, events, failure)
@@ -410,6 +405,23 @@ class Oracle:
         }[failure.problem]
         allowed = _alternatives(sc, ev, tried, failure)
         return Divergence(failure.line, t, says, allowed, _why(sc, best, failure), len(frontier))
+
+
+def _deliverable(
+    scenario: Scenario, state: State, wanted: set[tuple[int, Message | None]]
+) -> Callable[[Copy], bool]:
+    """The copies a choice may deliver when the tick's receptions are ``wanted`` exactly:
+    those received, and any to a robot that may crash in the tick (a copy delivered to a
+    robot that crashes shows no reception)."""
+    faults = scenario.faults
+    crashing = {
+        faults[f].robot for f, _ in options(scenario, state).faults if faults[f].kind == "crash"
+    }
+
+    def may_deliver(c: Copy) -> bool:
+        return c.receiver in crashing or (c.receiver, c.msg) in wanted
+
+    return may_deliver
 
 
 def _may_match(

@@ -149,7 +149,8 @@ def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
         )
     for f in tick.choice.faults:
         fault = scenario.faults[f]
-        what = "crash" if fault.kind == "crash" else f"partial fault, strength {fault.strength}"
+        strength = state.strength[fault.robot]  # after every fault of the tick (D31)
+        what = "crash" if fault.kind == "crash" else f"partial fault, strength {strength}"
         lines.append(f"  fault      {scenario.robots[fault.robot].name}: {what}")
     for label, indices in (("delivered", tick.choice.deliver), ("lost", tick.choice.lose)):
         if indices:
@@ -159,9 +160,9 @@ def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
                 for c in copies
             )
             lines.append(f"  {label:<10} {text}")
-    sent = sorted({c.msg for c in state.channel if c.age == 0})
-    if sent:
-        lines.append(f"  {'sent':<10} " + ", ".join(describe_message(scenario, m) for m in sent))
+    if tick.sent:  # every broadcast, in order, even one no live robot receives (D32)
+        text = ", ".join(describe_message(scenario, m) for m in tick.sent)
+        lines.append(f"  {'sent':<10} {text}")
     boxes = " ".join(f"{b.name}:{state.remaining[j]}" for j, b in enumerate(scenario.boxes))
     lines.append(f"  {'boxes':<10} {boxes}")
     return lines

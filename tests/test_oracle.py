@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model_check.explore import Bounds
-from model_check.oracle import Divergence, Oracle, _may_match, conform
+from model_check.oracle import Divergence, Oracle, _deliverable, _may_match, conform
 from model_check.strategies import event_logs, runs, scenarios
 from model_check.vectors import FOLDER, manifest, vectors
 from reference.events import COMPLETABLE, Event, LogError, dumps, observe, parse_log, read_log
@@ -197,9 +197,8 @@ def test_the_shortcuts_never_skip_a_matching_choice(data: st.DataObject) -> None
         )
         found = {e.robot for e in events if e.kind == "found"}
         assert _may_match(state, choice, {"receive", "found"}, got, found)
-        if not choice.faults:
-            allowed = iter_choices(scenario, state, lambda c, w=set(got): (c.receiver, c.msg) in w)
-            assert choice in list(allowed)
+        allowed = iter_choices(scenario, state, _deliverable(scenario, state, set(got)))
+        assert choice in list(allowed)
 
 
 # --- section 6 of the issue: untrusted input; never "conforms" of a contradiction -------------
