@@ -352,7 +352,8 @@ class Oracle:
         if prefilter and "receive" in complete:
             may_deliver = _deliverable(self.scenario, node.state, set(wanted_receive))
 
-        for tried, choice in enumerate(iter_choices(self.scenario, node.state, may_deliver)):
+        found = iter_choices(self.scenario, node.state, may_deliver, lose_late=True)
+        for tried, choice in enumerate(found):
             if tried % 256 == 255:
                 self._check_bounds(t)  # choices the prefilter skips take time too
             if prefilter and not _may_match(

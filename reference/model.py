@@ -365,12 +365,17 @@ def choices(scenario: Scenario, state: State) -> list[Choice]:
 
 
 def iter_choices(
-    scenario: Scenario, state: State, may_deliver: Callable[[Copy], bool] | None = None
+    scenario: Scenario,
+    state: State,
+    may_deliver: Callable[[Copy], bool] | None = None,
+    lose_late: bool = False,
 ) -> Iterator[Choice]:
     """``choices`` one at a time, so a search that needs only the first few (the oracle's,
     depth first) never builds the whole product. With ``may_deliver``, only the choices that
-    deliver no copy it refuses, in the same order: the oracle's way to skip the choices a
-    log's receptions rule out without generating them."""
+    deliver no copy it refuses; with ``lose_late``, only those that lose no copy that could
+    still be held; both in the same order. They are the oracle's ways to skip choices a log
+    cannot tell apart from others or rules out, without generating them
+    (spec/conformance.md section 2)."""
     if is_terminal(state):
         return
     opts = options(scenario, state)
@@ -383,7 +388,7 @@ def iter_choices(
             o.append((idx, 0))
         if can_hold:
             o.append((idx, 1))
-        if can_lose:
+        if can_lose and not (lose_late and can_hold):
             o.append((idx, 2))
         copy_opts.append(o)
     for fs in itertools.product(*fault_opts):
