@@ -2,8 +2,9 @@
 
 Exit codes: ``simulate``: 0 the mission completed, 1 it did not within the tick budget;
 ``check``: 0 every property holds, 1 a property is violated, 2 a bound was hit; ``replay``:
-0 every step confirmed, 1 the trace leaves the model. 2 is also bad input (a scenario, a
-trace, a flag, an output path): one line on stderr, no traceback.
+0 every step confirmed, 1 the trace leaves the model; ``conform``: 0 the log conforms, 1 it
+diverges, 2 a bound was hit. 2 is also bad input (a scenario, a trace, a log, a flag, an
+output path): one line on stderr, no traceback.
 """
 
 from __future__ import annotations
@@ -119,7 +120,7 @@ def _parser() -> argparse.ArgumentParser:
         "is hit (exit 2). What the log leaves out is searched.",
     )
     con.add_argument("scenario", help="the scenario YAML the run used")
-    con.add_argument("log", help="an event log (.jsonl) or an ITF trace (.itf.json)")
+    con.add_argument("log", help="an event log (JSON Lines), or an ITF trace named *.itf.json")
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
     con.add_argument("--max-states", type=positive, metavar="N", help="model steps to try")
     con.add_argument("--max-seconds", type=seconds, metavar="S")
