@@ -161,7 +161,7 @@ class Verdict:
 class _Failure:
     """Where one candidate step first disagrees with the log: the higher ``position`` the
     further it got. ``position`` is a line number, or the last line of the tick + 0.5 for an
-    event the model has and a complete log lacks."""
+    event the model has and a complete log lacks; ``line`` is then the next line."""
 
     position: float
     line: int
@@ -476,7 +476,7 @@ def _mismatches(
     for ev in events:
         if ev.kind in complete and produced[ev] > 0:
             produced[ev] -= 1
-            yield _Failure(after_block, int(after_block - 0.5), "missing", ev)
+            yield _Failure(after_block, int(after_block + 0.5), "missing", ev)
 
 
 # --- describing events and explaining them ---------------------------------------------------
