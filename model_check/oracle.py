@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from model_check.counterexample import confirm, read_trace
+from model_check.counterexample import TraceError, confirm, read_trace
 from model_check.explore import Bounds, rss_mib
 from reference.events import (
     COMPLETABLE,
@@ -744,12 +744,22 @@ def conform_trace(scenario: Scenario, path: str) -> Verdict:
     """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2)."""
     started = time.monotonic()
     trace = read_trace(path)
+    meta = trace.get("#meta")
+    named = meta.get("scenario") if isinstance(meta, dict) else None
+    if named is not None and named != scenario.name:
+        raise TraceError(
+            f"{path}: #meta.scenario: the trace is of {named!r}, "
+            f"but the scenario given is {scenario.name!r}"
+        )
     problems = confirm(scenario, trace, path)
     ticks = len(trace["states"]) - 1
     elapsed = time.monotonic() - started
     if not problems:
         return Verdict("conforms", ticks, 1, 1, ticks, elapsed)
-    index, _, text = problems[0].partition(": ")
-    state = int(index.split()[-1]) if index.split()[-1].isdigit() else 0
-    divergence = Divergence(state, state, text, [], [], 1, where="state")
+    # confirm's problems read "step t: ...", "loop: ..." or "state 0 is not ..."
+    head, _, text = problems[0].partition(": ")
+    words = head.split()
+    state = int(words[1]) if len(words) == 2 and words[1].isdigit() else 0
+    says = text if text and head != problems[0] else problems[0]
+    divergence = Divergence(state, state, says, [], [], 1, where="state")
     return Verdict("diverges", ticks, 0, 1, ticks, elapsed, divergence)

@@ -453,12 +453,14 @@ def _split(data: bytes, source: str) -> Iterator[tuple[int, dict[str, Any]]]:
     if not data:
         raise LogError(f"{source}: the log is empty: expected a header line first")
     chunks = data.split(b"\n")
-    if chunks[-1]:
-        n = len(chunks)
-        raise LogError(
-            f"{source}:{n}: the last line has no line end: the log was cut off while written"
-        )
-    for number, raw in enumerate(chunks[:-1], 1):
+    for number, raw in enumerate(chunks, 1):
+        if number == len(chunks):
+            if raw:  # the problems of the lines before come first, in file order
+                raise LogError(
+                    f"{source}:{number}: the last line has no line end: "
+                    "the log was cut off while written"
+                )
+            return
         try:
             if len(raw) > MAX_LINE:
                 raise Invalid(f"the line is {len(raw)} bytes long; at most {MAX_LINE} are allowed")

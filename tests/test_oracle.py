@@ -334,6 +334,9 @@ def test_conform_exit_codes_json_and_itf(tmp_path: Path) -> None:
     tampered = cli("conform", three, str(trace))
     assert tampered.returncode == 1
     assert "state 3" in tampered.stdout
+    foreign = cli("conform", str(SCENARIO_DIR / "two-robots-one-heavy.yaml"), str(trace))
+    assert foreign.returncode == 2
+    assert "the trace is of 'three-robots-one-heavy'" in foreign.stderr
     truncated = tmp_path / "cut.jsonl"
     truncated.write_bytes(Path(good).read_bytes()[:-30])
     cut = cli("conform", three, str(truncated))
