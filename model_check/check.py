@@ -3,8 +3,10 @@
 Invariants, step properties and deadlock freedom are judged while the explorer expands each
 state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to, and "no
 robot keeps one behaviour forever") is judged on the whole graph afterwards, as lassos
-(``model_check.liveness``). A verdict is ``holds`` only when the exploration was exhaustive;
-a bound that was hit makes it ``unknown`` and names the bound (spec/checking.md section 2).
+(``model_check.liveness``). A witness property holds as soon as one step is found, and is
+violated when the whole graph has none. Every other verdict is ``holds`` only when the
+exploration was exhaustive; a bound that was hit makes it ``unknown`` and names the bound
+(spec/checking.md section 2).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ def check(
     active = [p for p in props if p.applies(scenario)]
     found: dict[str, Verdict] = {}
     safety = [p for p in active if p.kind in ("invariant", "step", "deadlock")]
+    witnesses = [p for p in active if p.kind == "witness"]
+    seen: dict[str, list[int]] = {}  # a witness found: the choice indices that reach it
     s0 = initial(scenario)
     lives: list[_Liveness] = []
     for p in active:
@@ -71,9 +75,18 @@ def check(
         # once, and its first violation in choice order is the one kept.
         path: list[int] | None = None
         undecided = [p for p in safety if p.name not in found and p.kind != "deadlock"]
+        looking = [p for p in witnesses if p.name not in seen]
         count = 0
         for k, choice, nxt, v, new in succ:
             count += 1
+            for p in looking:
+                if (
+                    p.name not in seen
+                    and p.step is not None
+                    and p.step(scenario, state, choice, nxt)
+                ):
+                    path = path if path is not None else graph.path(u)
+                    seen[p.name] = [*path, k]
             for p in undecided:
                 if p.name in found:
                     continue
@@ -106,7 +119,12 @@ def check(
             label.append(b if b != IDLE and not terminal else -1)
 
     def decided() -> bool:
-        return not lives and not stuck and all(p.name in found for p in safety)
+        return (
+            not lives
+            and not stuck
+            and all(p.name in found for p in safety)
+            and all(p.name in seen for p in witnesses)
+        )
 
     graph = explore(scenario, bounds, visit=visit, progress=progress, stop=decided)
     for live in lives:
@@ -130,6 +148,13 @@ def check(
                 p = next(p for p in active if p.name == "no-deadlock")
                 name = scenario.robots[i].name
                 found[p.name] = Verdict(p, VIOLATED, f"{name} keeps one behaviour forever", lasso)
+    for p in witnesses:
+        if p.name in seen:
+            detail = f"witness: step {len(seen[p.name])}"
+            found[p.name] = Verdict(p, HOLDS, detail)
+        elif graph.complete:
+            detail = f"no reachable step is a witness ({graph.states} states)"
+            found[p.name] = Verdict(p, VIOLATED, detail)
     verdicts = []
     for p in props:
         if not p.applies(scenario):

@@ -49,6 +49,7 @@ CHECKED = (
     "three-robots-partial-fault",
     "four-robots-two-heavy",
     "four-robots-one-heavy",
+    "three-robots-priority-crash",
 )
 """The standard scenarios ``check`` explores by default: every one whose state space this
 explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios have

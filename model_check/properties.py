@@ -9,7 +9,10 @@ assumption under which it must hold, and its predicate:
   ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is leads-to from
   the initial state: ``trigger`` is ``None``);
 - ``deadlock``: no reachable state that is not terminal lacks a successor, and no robot keeps
-  one active behaviour forever.
+  one active behaviour forever;
+- ``witness``: some transition satisfies ``step(scenario, s, choice, s2)``: a behaviour the
+  rules must make possible (it holds once one is found, and is violated when the whole
+  graph has none).
 
 Predicates read states only; they never call ``step`` or re-derive a rule.
 """
@@ -271,6 +274,20 @@ def answered(sc: Scenario, s: State) -> tuple[bool, ...]:
     )
 
 
+def distinct_priorities(sc: Scenario) -> bool:
+    return len({b.priority for b in sc.boxes}) > 1
+
+
+def preempts(sc: Scenario, s: State, c: Choice, t: State) -> bool:
+    """A robot leaves an active behaviour for one of a strictly higher box priority."""
+    for a, b in zip(s.robots, t.robots, strict=True):
+        if a.behaviour != IDLE and b.behaviour not in (IDLE, a.behaviour):
+            old, new = slot_task(sc, a.behaviour)[0], slot_task(sc, b.behaviour)[0]
+            if sc.boxes[new].priority > sc.boxes[old].priority:
+                return True
+    return False
+
+
 CATALOGUE: tuple[Property, ...] = (
     Property(
         "one-active-behaviour",
@@ -365,6 +382,15 @@ CATALOGUE: tuple[Property, ...] = (
         "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         goal=mission_done,
+    ),
+    Property(
+        "priority-preemption-possible",
+        "witness",
+        "motivation.md 3.3",
+        "some run has a robot leave an active behaviour for one of higher priority (D6)",
+        "boxes of different priorities",
+        applies=distinct_priorities,
+        step=preempts,
     ),
 )
 

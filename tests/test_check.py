@@ -37,6 +37,7 @@ BOUNDED = {
     ("three-robots-partial-fault", "late-delivery"),
     ("four-robots-two-heavy", "late-delivery"),
     ("four-robots-one-heavy", "late-delivery"),
+    ("three-robots-priority-crash", "late-delivery"),
 }
 
 EXPECTED = {
@@ -191,6 +192,24 @@ EXPECTED = {
         "no-saturation": ("motivation-bounded",),
         "no-inhibition": (),
         "solo-heavy": ("heavy-box-never-moves-alone",),
+        "late-delivery": ("delivery-within-bound",),
+    },
+    "three-robots-priority-crash": {
+        "": (),
+        "no-impatience-reset": (),
+        "no-arbitration": (
+            "at-most-two-per-task",
+            "handshake-in-order",
+            "priority-preemption-possible",
+        ),
+        "parker-suppression": ("priority-preemption-possible",),
+        "no-help-boost": ("priority-preemption-possible",),
+        "single-help-request": (),
+        "no-help": (),
+        "no-give-up": (),
+        "no-saturation": ("motivation-bounded",),
+        "no-inhibition": ("one-active-behaviour",),
+        "solo-heavy": (),
         "late-delivery": ("delivery-within-bound",),
     },
 }

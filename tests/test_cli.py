@@ -28,7 +28,9 @@ def test_simulate_writes_a_valid_itf_trace(path: Path, tmp_path: Path) -> None:
     out = tmp_path / "t.itf.json"
     done = cli("simulate", str(path), "--seed", "1", "--out", str(out))
     may_crash = "crash" in path.read_text()
-    assert done.returncode == (1 if may_crash else 0), done.stderr
+    complete = "mission complete at tick" in done.stdout
+    assert done.returncode == (0 if complete else 1), done.stderr
+    assert complete or may_crash, "only a crash may leave a standard mission unfinished"
     trace = json.loads(out.read_text())
     assert trace["vars"] == ITF_VARS
     assert trace["#meta"]["format"] == "ITF"
