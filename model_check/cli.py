@@ -94,10 +94,8 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
     chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
     chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
-    chk.add_argument("--max-states", type=positive, metavar="N")
+    _add_bounds(chk, "distinct states to store")
     chk.add_argument("--max-depth", type=positive, metavar="N")
-    chk.add_argument("--max-seconds", type=seconds, metavar="S")
-    chk.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
     chk.add_argument("--progress", action="store_true", help="report progress on stderr")
     chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
@@ -123,11 +121,16 @@ def _parser() -> argparse.ArgumentParser:
     con.add_argument("scenario", help="the scenario YAML the run used")
     con.add_argument("log", help="an event log (JSON Lines), or an ITF trace named *.itf.json")
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
-    con.add_argument("--max-states", type=positive, metavar="N", help="model steps to try")
-    con.add_argument("--max-seconds", type=seconds, metavar="S")
-    con.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
+    _add_bounds(con, "model steps to try")
     bench.add_parser(sub)
     return parser
+
+
+def _add_bounds(command: argparse.ArgumentParser, states: str) -> None:
+    """The explorer's bounds, shared by check and conform (spec/checking.md section 1)."""
+    command.add_argument("--max-states", type=positive, metavar="N", help=states)
+    command.add_argument("--max-seconds", type=seconds, metavar="S")
+    command.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
 
 
 def _simulate(args: argparse.Namespace) -> int:
