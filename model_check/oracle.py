@@ -242,7 +242,11 @@ class Oracle:
         self._open.append(line)
 
     def finish(self, end: int, end_line: int | None = None) -> Verdict:
-        """Judge every tick up to ``end``; the verdict. A divergence is returned, not raised."""
+        """Judge every tick up to ``end``; the verdict. A divergence is returned, not raised;
+        ``LogError`` when a fed event lies past ``end``."""
+        beyond = [ln for ln in self._open if ln.tick > end]
+        if beyond:
+            raise LogError(f"line {beyond[0].number}: tick {beyond[0].tick} is past the end {end}")
         try:
             self._close(end, end_line if end_line is not None else self._next_line + 1)
             if self.deferred:

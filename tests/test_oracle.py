@@ -158,6 +158,8 @@ def test_feed_refuses_malformed_events() -> None:
     )
     with pytest.raises(LogError, match="goes back"):
         oracle.feed({"tick": 1, "kind": "found", "robot": "r0", "box": "b0"})
+    with pytest.raises(LogError, match="past the end 1"):
+        oracle.finish(1)
 
 
 # --- section 2: every run of the model conforms, in any observation ---------------------------
