@@ -36,6 +36,7 @@ from reference.events import (
 from reference.model import (
     ACCEPT,
     DECLARE,
+    IDLE,
     NONE,
     P_H_JOINT,
     P_JOINT,
@@ -55,6 +56,7 @@ from reference.model import (
     is_terminal,
     iter_choices,
     options,
+    search_window,
     slot_name,
     slot_task,
     step,
@@ -551,7 +553,7 @@ def _nothing(sc: Scenario, ev: Event) -> str:
         "receive": "receives nothing",
         "activate": "activates nothing",
         "release": "releases nothing",
-        "found": "goes on searching",
+        "found": "has no search that ends",
         "fault": "has no fault",
         "moved": "does not move",
     }.get(ev.kind, "does nothing of the kind")
@@ -588,7 +590,7 @@ def _why(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
         else:
             after = cand.after.robots[ev.robot]
             why.append(f"and {_doing(sc, after.behaviour, after.phase)} after it")
-            if r.behaviour != NONE and ev.msg.kind in (REQUEST, DECLARE, PREPARED):
+            if r.behaviour != IDLE and ev.msg.kind in (REQUEST, DECLARE, PREPARED):
                 p = sc.robots[ev.robot].params
                 period = p.request_period if ev.msg.kind == REQUEST else p.broadcast_period
                 why.append(
@@ -600,14 +602,25 @@ def _why(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
         if r.phase not in SEARCH_PHASES:
             why.append(f"{sc.robots[ev.robot].name} was not searching ({PHASES[r.phase]})")
         else:
+            lo, hi = search_window(sc, ev.robot, slot_task(sc, r.behaviour)[0])
             why.append(
                 f"{sc.robots[ev.robot].name} had searched {r.elapsed} ticks for "
-                f"{slot_name(sc, r.behaviour)} (spec/world.md section 3, D22)"
+                f"{slot_name(sc, r.behaviour)}; its search ends after {lo} to {hi} ticks "
+                f"(spec/world.md section 3, D22)"
             )
     elif ev.kind == "moved":
         why.append(_pushers(sc, cand))
     elif ev.kind == "fault":
-        why.append("the scenario's faults and their windows are in spec/world.md section 5")
+        mine = [(f, x) for f, x in enumerate(sc.faults) if x.robot == ev.robot]
+        for f, x in mine:
+            first, last = x.window
+            until = "open" if last is None else last
+            state = "fired already" if before.fired[f] else f"window [{first}, {until}]"
+            what = "crash" if x.kind == "crash" else f"partial fault to strength {x.strength}"
+            why.append(f"scenario fault {f}: {what} of {sc.robots[x.robot].name}, {state}")
+        if not mine:
+            why.append(f"the scenario has no fault of {sc.robots[ev.robot].name}")
+        why.append("(spec/world.md section 5, D23)")
     return why
 
 
