@@ -235,7 +235,7 @@ class Oracle:
                 tick, ev = self._reader.event(event)
             except (Invalid, KeyError, TypeError) as e:
                 raise LogError(f"event {self._next_line - 1}: {e}") from None
-            line = Line(self._next_line, tick, ev, event)
+            line = Line(self._next_line, tick, ev)
         last = self._open[-1].tick if self._open else max([self.tick, *self._ticks])
         if line.tick < last or line.tick <= self.tick:
             raise LogError(f"line {line.number}: tick {line.tick} goes back from tick {last}")

@@ -194,7 +194,6 @@ class Line:
     number: int
     tick: int
     event: Event
-    text: dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -206,13 +205,6 @@ class Log:
     lines: tuple[Line, ...]
     end: int
     end_line: int
-    origin: str = ""
-
-    def is_complete(self, kind: str, tick: int) -> bool:
-        return kind in self.complete and not any(a <= tick <= b for a, b in self.gaps)
-
-    def at(self, tick: int) -> list[Line]:
-        return [ln for ln in self.lines if ln.tick == tick]
 
 
 _BEHAVIOUR = {"task": "task", "box": "id", "requester": "id?"}
@@ -497,7 +489,6 @@ def parse_log(data: bytes, scenario: Scenario, source: str = "<log>") -> Log:
     complete: frozenset[str] = frozenset()
     gaps: tuple[tuple[int, int], ...] = ()
     end = end_line = None
-    origin = ""
     last_tick = 0
     for number, obj in _split(data, source):
         try:
@@ -507,7 +498,6 @@ def parse_log(data: bytes, scenario: Scenario, source: str = "<log>") -> Log:
                 if obj["kind"] != "header":
                     raise Invalid(f"expected the header line first, found a {obj['kind']!r} line")
                 complete, gaps = reader.header(obj)
-                origin = obj.get("source", "")
                 continue
             if obj["kind"] == "header":
                 raise Invalid("a second header line")
@@ -523,13 +513,13 @@ def parse_log(data: bytes, scenario: Scenario, source: str = "<log>") -> Log:
             if tick < last_tick:
                 raise Invalid(f"tick: {tick} goes back from tick {last_tick} of the line before")
             last_tick = tick
-            lines.append(Line(number, tick, event, obj))
+            lines.append(Line(number, tick, event))
         except Invalid as e:
             raise LogError(f"{source}:{number}: {e}") from None
     if end is None or end_line is None:
         last = data.count(b"\n")
         raise LogError(f"{source}:{last}: the log has no end line: it is truncated")
-    return Log(source, scenario.name, complete, gaps, tuple(lines), end, end_line, origin)
+    return Log(source, scenario.name, complete, gaps, tuple(lines), end, end_line)
 
 
 def log_lines(
