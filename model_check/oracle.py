@@ -215,6 +215,7 @@ class Oracle:
         self.tick = 0  # the last tick judged eagerly
         self.deferred = False  # the frontier grew wider than ``wide``
         self._ticks: dict[int, tuple[list[Line], float]] = {}  # closed ticks not yet judged
+        self._filed = 0  # the last tick whose lines are all in, judged or not
         self._open: list[Line] = []  # lines of the tick still being fed
         self._next_line = 1
         self.widest = 1
@@ -236,7 +237,7 @@ class Oracle:
             except (Invalid, KeyError, TypeError) as e:
                 raise LogError(f"event {self._next_line - 1}: {e}") from None
             line = Line(self._next_line, tick, ev)
-        last = self._open[-1].tick if self._open else max([self.tick, *self._ticks])
+        last = self._open[-1].tick if self._open else self._filed
         if line.tick < last or line.tick <= self.tick:
             raise LogError(f"line {line.number}: tick {line.tick} goes back from tick {last}")
         if self._open and line.tick > last:
@@ -277,11 +278,11 @@ class Oracle:
 
     def _close(self, upto: int, next_line: int) -> None:
         """Every tick up to ``upto`` is fed whole: file its lines, judge them unless deferred."""
-        first = max([self.tick, *self._ticks]) + 1
-        for t in range(first, upto + 1):
+        for t in range(self._filed + 1, upto + 1):
             lines = [ln for ln in self._open if ln.tick == t]
             after_block = lines[-1].number + 0.5 if lines else next_line - 0.5
             self._ticks[t] = (lines, after_block)
+        self._filed = max(self._filed, upto)
         self._open = [ln for ln in self._open if ln.tick > upto]
         while not self.deferred and self.tick + 1 in self._ticks:
             t = self.tick + 1
