@@ -1,10 +1,12 @@
 """Breadth-first exploration of the model's state graph (spec/checking.md section 1).
 
-The explorer knows no rule of the model: it calls ``reference.model.successors`` and stores
+The explorer knows no rule of the model: it steps every ``reference.model.choices`` of a
+state with ``step`` (sharing one memo of robot decisions, as ``successors`` does) and stores
 what it finds. States get ids in the order BFS discovers them; for each id it keeps the parent
 id and the index of the choice that led to it (so a shortest path is rebuilt by replaying
 choice indices, never stored), and the successor ids of every expanded state (so liveness can
-be judged on the whole graph afterwards). Full states live only in the BFS queue.
+be judged on the whole graph afterwards). States live only in the BFS queue, packed into
+bytes while they wait (``reference.model.pack``).
 
 The visited set maps each state's ``hash()`` to its id. A state holds only ints, whose tuple
 hash does not depend on PYTHONHASHSEED, so ids and traces are the same in every run. Two
