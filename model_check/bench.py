@@ -34,6 +34,7 @@ from typing import Any, TextIO, TypeVar
 import networkx as nx
 
 import model_check
+import reference.model
 from model_check.arguments import positive, seconds
 from model_check.explore import Bounds, Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
@@ -135,7 +136,7 @@ def run_bench(args: argparse.Namespace) -> int:
     print(
         f"help-alliance bench: {os.cpu_count()} CPUs, Python {platform.python_version()}"
         f" ({platform.python_implementation()}), {platform.system()} {platform.machine()};"
-        f" {args.rung_seconds:g} s per rung",
+        f" {args.rung_seconds:g} s per rung; the model {model_build()}",
         file=out,
     )
     print(
@@ -177,6 +178,12 @@ def run_bench(args: argparse.Namespace) -> int:
         return 130
     _finish(rows, args.json, out)
     return 0
+
+
+def model_build() -> str:
+    """Which model runs: the mypyc extension or the source (spec/model.md section 7)."""
+    path = Path(reference.model.__file__ or "")
+    return "compiled (mypyc)" if path.suffix != ".py" else "as Python source"
 
 
 def standard_rungs() -> list[Rung]:
