@@ -8,17 +8,25 @@ choice indices, never stored), and the successor ids of every expanded state (so
 be judged on the whole graph afterwards). States live only in the BFS queue, packed into
 bytes while they wait (``reference.model.pack``).
 
-The visited set maps each state's ``hash()`` to its id. A state holds only ints, whose tuple
-hash does not depend on PYTHONHASHSEED, so ids and traces are the same in every run. Two
-different states with one 64-bit hash would be merged; :attr:`Graph.collision_odds` reports
-the chance of that, as TLC does for its fingerprints.
+The visited set maps each state's ``hash()`` to its id (:class:`Visited`). A state holds only
+ints, whose tuple hash does not depend on PYTHONHASHSEED, so ids and traces are the same in
+every run. Two different states with one 64-bit hash would be merged; :attr:`Graph.collision_odds`
+reports the chance of that, as TLC does for its fingerprints.
+
+Memory is flat arrays throughout (spec/checking.md section 1): per state its hash (8 bytes),
+a visited slot (4 bytes, a table at most half full), parent (4), choice index (4), terminal
+flag (1) and successor offset (8), plus 4 bytes per transition; waiting states sit packed and
+compressed in the queue (:class:`Waiting`, about 15 bytes each). No Python object is kept
+per state.
 """
 
 from __future__ import annotations
 
 import os
 import time
+import zlib
 from array import array
+from bisect import bisect_right
 from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -61,12 +69,13 @@ class Graph:
 
     ``succ_start[u]:succ_start[u+1]`` indexes ``succ`` for the successors of an expanded state
     ``u`` (ids in choice order); states never expanded (the run stopped first) have no entry.
+    States at depth ``d`` have the ids ``level_start[d]`` up to ``level_start[d + 1]``.
     """
 
     scenario: Scenario
     parent: array  # type: ignore[type-arg]
     parent_choice: array  # type: ignore[type-arg]
-    depth: array  # type: ignore[type-arg]
+    level_start: array  # type: ignore[type-arg]  # the first id of each BFS depth
     succ_start: array  # type: ignore[type-arg]
     succ: array  # type: ignore[type-arg]
     terminal: bytearray
@@ -74,7 +83,7 @@ class Graph:
     stopped: str | None = None  # the bound hit, or "interrupted"; None when exhaustive
     seconds: float = 0.0
     peak_rss_mib: float = 0.0
-    index: dict[int, int] = field(default_factory=dict)
+    visited: Visited = field(default_factory=lambda: Visited())
 
     @property
     def states(self) -> int:
@@ -90,7 +99,11 @@ class Graph:
 
     @property
     def max_depth(self) -> int:
-        return max(self.depth, default=0)
+        return len(self.level_start) - 1
+
+    def depth(self, u: int) -> int:
+        """The BFS depth of ``u``: ids grow with depth, so a search of the level starts."""
+        return bisect_right(self.level_start, u) - 1
 
     @property
     def collision_odds(self) -> float:
@@ -108,6 +121,91 @@ class Graph:
             indices.append(self.parent_choice[u])
             u = self.parent[u]
         return indices[::-1]
+
+
+class Visited:
+    """A set of state hashes, each with the id it was added as: open addressing over two
+    arrays, so a state costs 8 bytes of hash and 8 or fewer of table where a dict of int
+    objects costs about 95. Linear probing; the table doubles when half full."""
+
+    def __init__(self) -> None:
+        self.hashes = array("q")  # by id
+        self.slots = array("i", bytes(4 * 1024))  # id + 1, or 0 for empty
+        self.mask = 1023
+
+    def __len__(self) -> int:
+        return len(self.hashes)
+
+    def add(self, key: int) -> tuple[int, bool]:
+        """(the id of ``key``, whether it is new); a new key gets the next id."""
+        slots, hashes, mask = self.slots, self.hashes, self.mask
+        i = key & mask
+        while True:
+            v = slots[i]
+            if v == 0:
+                break
+            if hashes[v - 1] == key:
+                return v - 1, False
+            i = (i + 1) & mask
+        new = len(hashes)
+        hashes.append(key)
+        slots[i] = new + 1
+        if 2 * (new + 1) > mask:
+            self._grow()
+        return new, True
+
+    def _grow(self) -> None:
+        mask = 2 * self.mask + 1
+        slots = array("i", bytes(4 * (mask + 1)))
+        for v, key in enumerate(self.hashes, 1):
+            i = key & mask
+            while slots[i]:
+                i = (i + 1) & mask
+            slots[i] = v
+        self.slots, self.mask = slots, mask
+
+
+class Waiting:
+    """The BFS queue of packed states, first in first out.
+
+    States are discovered in id order and expanded in the same order, so the queue holds no
+    ids: the state popped is the one after the last popped. Packed states, each after its
+    length, go into a tail buffer, and every full 64 KiB of it is compressed (zlib, level 1:
+    states found together share most of their bytes, so a three-robot state of about 350
+    bytes waits in about 15, for about a microsecond of compression and decompression).
+    """
+
+    BLOCK = 1 << 16
+
+    def __init__(self) -> None:
+        self.blocks: deque[bytes] = deque()  # compressed, oldest first
+        self.tail = bytearray()  # the newest states, not compressed yet
+        self.head = b""  # the oldest states, decompressed, being popped from ``at``
+        self.at = 0
+        self.count = 0
+
+    def __len__(self) -> int:
+        return self.count
+
+    def push(self, packed: bytes) -> None:
+        self.tail += len(packed).to_bytes(4, "little")
+        self.tail += packed
+        self.count += 1
+        if len(self.tail) >= self.BLOCK:
+            self.blocks.append(zlib.compress(self.tail, 1))
+            self.tail = bytearray()
+
+    def pop(self) -> bytes:
+        if self.at >= len(self.head):
+            if self.blocks:
+                self.head = zlib.decompress(self.blocks.popleft())
+            else:
+                self.head, self.tail = bytes(self.tail), bytearray()
+            self.at = 0
+        begin = self.at + 4
+        self.at = begin + int.from_bytes(self.head[self.at : begin], "little")
+        self.count -= 1
+        return self.head[begin : self.at]
 
 
 def rss_mib() -> float:
@@ -137,40 +235,28 @@ def explore(
     started = time.monotonic()
     graph = Graph(
         scenario,
-        parent=array("q"),
-        parent_choice=array("l"),
-        depth=array("l"),
+        parent=array("i"),
+        parent_choice=array("i"),
+        level_start=array("i", [0]),
         succ_start=array("q", [0]),
-        succ=array("q"),
+        succ=array("i"),
         terminal=bytearray(),
     )
-    index = graph.index
+    visited = graph.visited
+    queue = Waiting()
 
     def add(state: State, parent: int, choice_index: int, depth: int) -> tuple[int, bool]:
-        key = hash(state)
-        known = index.get(key)
-        if known is not None:
-            return known, False
-        new = len(graph.parent)
-        index[key] = new
-        graph.parent.append(parent)
-        graph.parent_choice.append(choice_index)
-        graph.depth.append(depth)
-        graph.terminal.append(is_terminal(state))
-        return new, True
+        v, is_new = visited.add(hash(state))
+        if is_new:
+            graph.parent.append(parent)
+            graph.parent_choice.append(choice_index)
+            if depth == len(graph.level_start):
+                graph.level_start.append(v)
+            graph.terminal.append(is_terminal(state))
+            queue.push(pack(state))
+        return v, is_new
 
-    def enqueue(v: int, state: State) -> None:
-        # Packed, a waiting state costs a tenth of its tuples; a state whose values do not
-        # fit 16 bits (the no-saturation mutant) waits as it is.
-        try:
-            queue.append((v, pack(state)))
-        except OverflowError:
-            queue.append((v, state))
-
-    s0 = initial(scenario)
-    add(s0, -1, -1, 0)
-    queue: deque[tuple[int, State | bytes]] = deque()
-    enqueue(0, s0)
+    add(initial(scenario), -1, -1, 0)
     next_check = 0
     next_report = started + 2.0
     try:
@@ -193,9 +279,9 @@ def explore(
             if stop is not None and stop():
                 graph.stopped = "decided"
                 break
-            u, waiting = queue.popleft()
-            state = unpack(scenario, waiting) if isinstance(waiting, bytes) else waiting
-            depth = graph.depth[u]
+            u = graph.expanded  # the queue pops in id order
+            state = unpack(scenario, queue.pop())
+            depth = graph.depth(u)
             if (
                 bounds.max_depth is not None
                 and depth >= bounds.max_depth
@@ -209,8 +295,6 @@ def explore(
                 for k, choice in enumerate(choices(scenario, state)):
                     nxt = step(scenario, state, choice, memo=memo)
                     v, is_new = add(nxt, u, k, depth + 1)
-                    if is_new:
-                        enqueue(v, nxt)
                     graph.succ.append(v)
                     graph.transitions += 1
                     yield k, choice, nxt, v, is_new

@@ -46,8 +46,15 @@ def _edges(graph: Graph, label: array, u: int) -> Iterable[tuple[int, int]]:  # 
 
 def cyclic_nodes(graph: Graph, label: array) -> bytearray:  # type: ignore[type-arg]
     """1 for every node of the labelled subgraph that lies on a cycle of it."""
+    return _tarjan(graph, label)[0]
+
+
+def _tarjan(graph: Graph, label: array) -> tuple[bytearray, array]:  # type: ignore[type-arg]
+    """``cyclic_nodes``, and the subgraph's nodes in the order their components were
+    completed: every component after all the components it reaches."""
     n = graph.states
     on_cycle = bytearray(n)
+    order = array("i")
     index = array("q", [-1]) * n
     low = array("q", [0]) * n
     on_stack = bytearray(n)
@@ -87,38 +94,32 @@ def cyclic_nodes(graph: Graph, label: array) -> bytearray:  # type: ignore[type-
                         members.append(w)
                         if w == u:
                             break
+                    order.extend(members)
                     if len(members) > 1 or any(v == u for _, v in _edges(graph, label, u)):
                         for w in members:
                             on_cycle[w] = 1
-    return on_cycle
+    return on_cycle, order
 
 
 def find_lasso(graph: Graph, label: array, starts: Iterable[int]) -> Lasso | None:  # type: ignore[type-arg]
     """The shortest-stem run from a start that stays in the labelled subgraph forever."""
     n = graph.states
-    on_cycle = cyclic_nodes(graph, label)
+    on_cycle, order = _tarjan(graph, label)
     core = bytearray(n)
     for u in range(n):
         if label[u] >= 0 and (on_cycle[u] or graph.terminal[u]):
             core[u] = 1
-    # Backward closure of the cores inside the subgraph: the nodes that can get stuck.
-    preds: dict[int, list[int]] = {}
-    for u in range(min(n, graph.expanded)):
-        if label[u] >= 0:
-            for _, v in _edges(graph, label, u):
-                preds.setdefault(v, []).append(u)
+    # The nodes that can get stuck: a core node, or one with an edge of the subgraph to such
+    # a node. In completion order each node comes after every node it reaches outside its
+    # own component (and a component of several nodes is all core), so one pass decides.
     bad = bytearray(core)
-    queue = deque(u for u in range(n) if core[u])
-    while queue:
-        v = queue.popleft()
-        for u in preds.get(v, ()):
-            if not bad[u]:
-                bad[u] = 1
-                queue.append(u)
+    for u in order:
+        if not bad[u] and any(bad[v] for _, v in _edges(graph, label, u)):
+            bad[u] = 1
     candidates = [u for u in starts if label[u] >= 0 and bad[u]]
     if not candidates:
         return None
-    start = min(candidates, key=lambda u: (graph.depth[u], u))
+    start = min(candidates, key=lambda u: (graph.depth(u), u))
     tail, end = _shortest(graph, label, start, lambda v: bool(core[v]))
     stem = graph.path(start) + tail
     if not on_cycle[end]:

@@ -14,9 +14,9 @@ States are nested NamedTuples of ints: immutable, hashable, comparable, and chea
 from __future__ import annotations
 
 import itertools
-from array import array
+import struct
 from collections.abc import Callable, Iterator
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 from reference.scenario import FAULT, HEAVY, Params, Scenario
 
@@ -267,57 +267,72 @@ def is_terminal(state: State) -> bool:
 
 
 # --- a compact encoding, for the explorer's queue ------------------------------------------------
-_SCALARS = 8  # behaviour, phase, elapsed, active_age, send_age, partner, partner_age, rtype
+_SCALARS = 8  # a record's leading ints, behaviour to rtype; the fields after them are tuples
+_CODECS: dict[tuple[str, int], struct.Struct] = {}
+
+
+def _codec(code: str, count: int) -> struct.Struct:
+    codec = _CODECS.get((code, count))
+    if codec is None:
+        codec = _CODECS[(code, count)] = struct.Struct(f"<{count}{code}")
+    return codec
 
 
 def pack(state: State) -> bytes:
-    """The state as a flat array of small ints, one byte each (two when a value needs it),
-    after a byte naming the width: a fraction of the memory of the tuples, for states that
-    wait in a queue. ``unpack`` gives back an equal state; OverflowError when a value does
-    not fit 16 bits (only the no-saturation mutant's unbounded motivations)."""
+    """The state as a flat array of small ints, one byte each (two or eight when a value
+    needs it: only the no-saturation mutant's unbounded motivations), after a byte naming the
+    width: a fraction of the memory of the tuples, for states that wait in a queue.
+    ``unpack`` gives back an equal state."""
+    # Every field in declaration order, except that the channel's length precedes its copies
+    # and a copy's age precedes its message.
     flat: list[int] = []
     for r in state.robots:
-        flat.extend((r.behaviour, r.phase, r.elapsed, r.active_age, r.send_age))
-        flat.extend((r.partner, r.partner_age, r.rtype))
-        for part in (r.m, r.done, r.by, r.age, r.tenure, r.req_age, r.req_partner):
-            flat.extend(part)
-        flat.extend(r.req_type)
-        flat.extend(r.reset_age)
-    for part in (state.remaining, state.strength, state.alive, state.fired):
-        flat.extend(part)
-    flat.extend((state.losses_left, state.clock, len(state.channel)))
+        # By index, not by name: an attribute of a named tuple costs a descriptor call.
+        flat += cast("tuple[int, ...]", r[:_SCALARS])
+        for part in cast("tuple[tuple[int, ...], ...]", r[_SCALARS:]):
+            flat += part
+    for part in state[1:5]:
+        flat += part
+    flat += (state.losses_left, state.clock, len(state.channel))
     for c in state.channel:
-        flat.extend((c.receiver, c.age, *c.msg))
-    for code in "bh":
+        flat += (c.receiver, c.age)
+        flat += c.msg
+    for code in "bhq":
         try:
-            return code.encode() + array(code, flat).tobytes()
-        except OverflowError:
+            return code.encode() + _codec(code, len(flat)).pack(*flat)
+        except struct.error:
             continue
-    raise OverflowError("a state value does not fit 16 bits")
+    # A value grows by a bounded amount per tick, so no run that fits in memory gets here.
+    raise OverflowError("a state value does not fit 64 bits")
 
 
 def unpack(scenario: Scenario, data: bytes) -> State:
     """The state ``pack`` encoded, rebuilt for ``scenario`` (which fixes every length)."""
-    flat = array(chr(data[0]))
-    flat.frombytes(data[1:])
+    code = chr(data[0])
+    flat = _codec(code, (len(data) - 1) // struct.calcsize(code)).unpack_from(data, 1)
     n, m = scenario.n, scenario.m
     slots, pairs = m + m * n, m * n
     lengths = (slots, m, slots, slots, slots, pairs, pairs, pairs, pairs)
+    robots = []
     at = 0
-
-    def take(k: int) -> tuple[int, ...]:
-        nonlocal at
+    for _ in range(n):
+        fields: list[int | tuple[int, ...]] = list(flat[at : at + _SCALARS])
+        at += _SCALARS
+        for k in lengths:
+            fields.append(flat[at : at + k])
+            at += k
+        robots.append(RobotState._make(fields))
+    world = []
+    for k in (m, n, n, len(scenario.faults)):
+        world.append(flat[at : at + k])
         at += k
-        return tuple(flat[at - k : at])
-
-    robots = [RobotState._make((*take(_SCALARS), *(take(k) for k in lengths))) for _ in range(n)]
-    remaining, strength, alive = take(m), take(n), take(n)
-    fired = take(len(scenario.faults))
-    losses_left, clock, copies = take(3)
+    losses_left, clock, copies = flat[at : at + 3]
+    at += 3
     channel = []
     for _ in range(copies):
-        receiver, copy_age, *fields = take(7)
-        channel.append(Copy(receiver, Message._make(fields), copy_age))
+        channel.append(Copy(flat[at], Message._make(flat[at + 2 : at + 7]), flat[at + 1]))
+        at += 7
+    remaining, strength, alive, fired = world
     return State(
         tuple(robots), remaining, strength, alive, fired, tuple(channel), losses_left, clock
     )

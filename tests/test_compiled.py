@@ -52,12 +52,7 @@ def test_compiled_and_source_step_alike(data: st.DataObject) -> None:
         assert source.is_terminal(s) == model.is_terminal(s)
         late = list(source.iter_choices(sc, s, lose_late=True))
         assert late == list(model.iter_choices(sc, s, lose_late=True))
-        try:
-            packed = model.pack(s)
-        except OverflowError:
-            with pytest.raises(OverflowError):
-                source.pack(s)
-            continue
+        packed = model.pack(s)
         assert source.pack(s) == packed
         assert model.unpack(sc, packed) == s
 

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from array import array
 
+import networkx as nx
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from model_check.explore import Graph
 from model_check.liveness import cyclic_nodes, find_lasso
 
@@ -13,12 +17,14 @@ from .conftest import make
 def graph(edges: dict[int, list[int]], terminal: frozenset[int] = frozenset()) -> Graph:
     """A BFS-shaped graph: node ids in discovery order, parents from the first edge in."""
     n = len(edges)
-    parent, choice, depth = array("q", [-1] * n), array("l", [-1] * n), array("l", [0] * n)
+    parent, choice, depth = array("i", [-1] * n), array("i", [-1] * n), [0] * n
     for u in range(n):
         for k, v in enumerate(edges[u]):
             if parent[v] < 0 and v != 0:
                 parent[v], choice[v], depth[v] = u, k, depth[u] + 1
-    start, succ = array("q", [0]), array("q")
+    assert depth == sorted(depth), "node ids in BFS order"
+    levels = array("i", [depth.index(d) for d in range(max(depth) + 1)])
+    start, succ = array("q", [0]), array("i")
     for u in range(n):
         succ.extend(edges[u])
         start.append(len(succ))
@@ -26,7 +32,7 @@ def graph(edges: dict[int, list[int]], terminal: frozenset[int] = frozenset()) -
         make(),
         parent,
         choice,
-        depth,
+        levels,
         start,
         succ,
         bytearray(int(u in terminal) for u in range(n)),
@@ -67,11 +73,63 @@ def test_eventually_holds_when_every_run_reaches_the_goal() -> None:
 
 
 def test_leads_to_starts_where_the_trigger_holds() -> None:
-    """The cycle 1 <-> 2 avoids the goal, but only node 3 triggers, and from 3 every run
+    """The cycle 1 <-> 3 avoids the goal, but only node 2 triggers, and from 2 every run
     reaches the goal 4: leads-to holds. With node 1 triggering, it fails."""
-    g = graph({0: [1, 3], 1: [2], 2: [1], 3: [4], 4: [4]})
+    g = graph({0: [1, 2], 1: [3], 2: [4], 3: [1], 4: [4]})
     label = array("b", [0, 0, 0, 0, -1])
-    assert find_lasso(g, label, [3]) is None
+    assert find_lasso(g, label, [2]) is None
     lasso = find_lasso(g, label, [1])
     assert lasso is not None
     assert lasso.cycle
+
+
+@st.composite
+def labelled_graphs(draw: st.DrawFn) -> tuple[dict[int, list[int]], frozenset[int], list[int]]:
+    """A random graph renumbered in BFS order from node 0 (what the explorer builds), some
+    terminal nodes without successors, and a label of 0 (in the subgraph) or -1 per node."""
+    n = draw(st.integers(1, 9))
+    raw = {u: draw(st.lists(st.integers(0, n - 1), max_size=3)) for u in range(n)}
+    order, seen = [0], {0}
+    for u in order:
+        for v in raw[u]:
+            if v not in seen:
+                seen.add(v)
+                order.append(v)
+    new = {u: i for i, u in enumerate(order)}
+    edges = {new[u]: [new[v] for v in raw[u]] for u in order}
+    terminal = frozenset(u for u, out in edges.items() if not out and draw(st.booleans()))
+    label = [draw(st.sampled_from([0, 0, -1])) for _ in edges]
+    return edges, terminal, label
+
+
+@settings(max_examples=300, deadline=None)
+@given(labelled_graphs(), st.data())
+def test_a_lasso_exists_exactly_when_a_start_can_get_stuck(case, data) -> None:  # type: ignore[no-untyped-def]
+    """spec/checking.md 3.1 against networkx: a start of the labelled subgraph can avoid the
+    goal forever iff, inside the subgraph, it reaches a terminal node or a cycle; the lasso
+    found is a run of the graph that stays in the subgraph."""
+    edges, terminal, label = case
+    starts = data.draw(st.lists(st.sampled_from(sorted(edges)), max_size=3))
+    g = graph(edges, terminal)
+    sub = nx.DiGraph()
+    sub.add_nodes_from(u for u in edges if label[u] >= 0)
+    sub.add_edges_from((u, v) for u in edges for v in edges[u] if label[u] >= 0 <= label[v])
+    cores = {u for u in sub if u in terminal or sub.has_edge(u, u)}
+    cores |= {u for c in nx.strongly_connected_components(sub) if len(c) > 1 for u in c}
+    stuck = any(u in sub and (nx.descendants(sub, u) | {u}) & cores for u in starts)
+    lasso = find_lasso(g, array("b", label), starts)
+    assert (lasso is not None) == stuck
+    if lasso is None:
+        return
+    u, visited = 0, [0]
+    for k in lasso.stem + lasso.cycle:
+        u = edges[u][k]
+        visited.append(u)
+    loop = lasso.loop
+    assert any(
+        w in starts and all(label[x] >= 0 for x in visited[i:]) for i, w in enumerate(visited)
+    )
+    if loop is None:
+        assert visited[-1] in terminal
+    else:
+        assert visited[-1] == visited[loop]
