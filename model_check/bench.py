@@ -1,15 +1,16 @@
 """``help-alliance bench``: how fast and how far the explorer gets, against the issue's targets.
 
 Each configuration ("rung") is explored once with a time limit and reported as one row:
-distinct states, transitions, rates, peak resident memory and the resident memory the rung
-added per stored state. The rungs are the standard scenarios, then a ladder of scenarios built
-in code from small to large, so the table shows where the explorer stops keeping up. The run
-ends with a comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the
-largest exhaustive graph, and one verdict line per target.
+distinct states, transitions, rates, peak resident memory and that peak above what the
+process held before the rung, per stored state (graph, visited set and queue together). The
+rungs are the standard scenarios, then a ladder of scenarios built in code from small to
+large, so the table shows where the explorer stops keeping up. The run ends with a
+comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the largest
+exhaustive graph, and one verdict line per target.
 
 Everything runs in this process. Between rungs the previous graph is freed and collected, so
-the memory a rung adds is its own; its full states in the BFS queue count too, because memory
-they leave behind stays resident while the graph lives.
+the memory a rung adds is its own. The explorer samples its resident size every 1024 steps,
+so the peak is the queue's longest within a few milliseconds.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ class Row:
     states_per_second: float | None = None
     transitions_per_second: float | None = None
     peak_rss_mib: float | None = None
-    bytes_per_state: float | None = None  # None also when the rung added no resident memory
+    bytes_per_state: float | None = None  # None also when the peak was no higher than before
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -108,6 +109,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="time limit of one rung (default 20)",
     )
     bench.add_argument("--max-rungs", type=positive, metavar="N", help="run only the first N rungs")
+    bench.add_argument(
+        "--rung",
+        action="append",
+        metavar="NAME",
+        help="run only the rungs of these names (a standard scenario, or ladder-rN-bM-dD-lL "
+        "within the ladder's ranges); repeatable",
+    )
     bench.add_argument(
         "--only", choices=("standard", "ladder"), help="run only these rungs (default both)"
     )
@@ -130,6 +138,20 @@ def run_bench(args: argparse.Namespace) -> int:
         rungs += standard_rungs()
     if args.only in (None, "ladder"):
         rungs += ladder_rungs()
+    if args.rung:
+        names = {r.scenario.name for r in rungs}
+        unknown = [name for name in args.rung if name not in names]
+        if unknown:
+            scope = f" (--only {args.only} leaves out the others)" if args.only else ""
+            print(
+                f"help-alliance: error: --rung {unknown[0]}: expected a standard scenario's name"
+                f" or ladder-rN-bM-dD-lL with N in {_span(LADDER_ROBOTS)}, M in"
+                f" {_span(LADDER_BOXES)}, D in {_span(LADDER_DELAYS)}, L in"
+                f" {_span(LADDER_LOSSES)}{scope}",
+                file=sys.stderr,
+            )
+            return 2
+        rungs = [r for r in rungs if r.scenario.name in args.rung]
     if args.max_rungs is not None:
         rungs = rungs[: args.max_rungs]
     rows: list[Row] = []
@@ -178,6 +200,10 @@ def run_bench(args: argparse.Namespace) -> int:
         return 130
     _finish(rows, args.json, out)
     return 0
+
+
+def _span(values: range) -> str:
+    return f"{values.start}..{values.stop - 1}"
 
 
 def model_build() -> str:
@@ -287,8 +313,7 @@ def _measure(rung: Rung, seconds: float) -> Row:
     else:
         status = graph.stopped or EXHAUSTIVE
     peak = max(graph.peak_rss_mib, rss_mib())
-    gc.collect()
-    grown = (rss_mib() - before) * 2**20
+    grown = (peak - before) * 2**20
     # len(succ), not graph.transitions: the alarm can end a run inside an expansion, whose
     # successors count among the states, and so among the transitions too.
     transitions = len(graph.succ)

@@ -315,11 +315,10 @@ def explore(
 def _bound_hit(graph: Graph, bounds: Bounds, started: float) -> str | None:
     if bounds.max_seconds is not None and time.monotonic() - started >= bounds.max_seconds:
         return "max-seconds"
-    if bounds.max_memory_mib is not None:
-        rss = rss_mib()
-        graph.peak_rss_mib = max(graph.peak_rss_mib, rss)
-        if rss >= bounds.max_memory_mib:
-            return "max-memory"
+    rss = rss_mib()  # always: the peak is reported (a read of /proc, ~10 us per 1024 steps)
+    graph.peak_rss_mib = max(graph.peak_rss_mib, rss)
+    if bounds.max_memory_mib is not None and rss >= bounds.max_memory_mib:
+        return "max-memory"
     return None
 
 

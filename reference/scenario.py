@@ -122,11 +122,12 @@ class Scenario:
     source: str = "<memory>"
     mutant: str = ""  # a named variant of the rules (reference.model.MUTANTS); "" is the model
 
-    @property
+    # Cached: the model reads them a few times per robot per tick.
+    @functools.cached_property
     def n(self) -> int:
         return len(self.robots)
 
-    @property
+    @functools.cached_property
     def m(self) -> int:
         return len(self.boxes)
 

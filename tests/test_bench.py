@@ -83,6 +83,22 @@ def test_bench_json_is_a_list_of_rows(capsys: pytest.CaptureFixture[str]) -> Non
     assert "target " in captured.err
 
 
+def test_bench_runs_the_rungs_named(capsys: pytest.CaptureFixture[str]) -> None:
+    """--rung picks rungs by name, standard or ladder; a name of neither is an error."""
+    args = bench_args("--rung", "two-robots-one-heavy", "--rung", "ladder-r2-b1-d0-l1")
+    assert run_bench(args) == 0
+    out = capsys.readouterr().out
+    assert [line.split()[0] for line in out.splitlines() if line.endswith("exhaustive")] == [
+        "two-robots-one-heavy",
+        "ladder-r2-b1-d0-l1",
+    ]
+    assert "the model compiled (mypyc)" in out or "the model as Python source" in out
+    assert run_bench(bench_args("--rung", "ladder-r9-b1-d0-l0")) == 2
+    err = capsys.readouterr().err
+    assert "--rung ladder-r9-b1-d0-l0: expected a standard scenario's name" in err
+    assert "N in 2..4" in err
+
+
 def _yaml(sc: Scenario) -> str:
     """The scenario as a YAML document, written out field by field."""
     robots = "".join(f"  - {{id: {r.name}, strength: {r.strength}}}\n" for r in sc.robots)
