@@ -321,7 +321,7 @@ def unpack(scenario: Scenario, data: bytes) -> State:
         for k in lengths:
             fields.append(flat[at : at + k])
             at += k
-        robots.append(RobotState._make(fields))
+        robots.append(tuple.__new__(RobotState, fields))  # as _copy
     world = []
     for k in (m, n, n, len(scenario.faults)):
         world.append(flat[at : at + k])
@@ -330,12 +330,12 @@ def unpack(scenario: Scenario, data: bytes) -> State:
     at += 3
     channel = []
     for _ in range(copies):
-        channel.append(Copy(flat[at], Message._make(flat[at + 2 : at + 7]), flat[at + 1]))
+        msg = tuple.__new__(Message, flat[at + 2 : at + 7])
+        channel.append(_copy(flat[at], msg, flat[at + 1]))
         at += 7
     remaining, strength, alive, fired = world
-    return State(
-        tuple(robots), remaining, strength, alive, fired, tuple(channel), losses_left, clock
-    )
+    world_fields = (remaining, strength, alive, fired, tuple(channel), losses_left, clock)
+    return tuple.__new__(State, (tuple(robots), *world_fields))
 
 
 # --- the environment ------------------------------------------------------------------------------
@@ -411,7 +411,7 @@ def iter_choices(
         for gs in itertools.product(*found_opts):
             found = tuple(i for part in gs for i in part)
             for deliver, lose in _copy_combinations(copy_opts, opts.losses_left):
-                yield Choice(faults, found, deliver, lose)
+                yield tuple.__new__(Choice, (faults, found, deliver, lose))  # as _copy
 
 
 def _copy_combinations(
@@ -453,6 +453,12 @@ def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
 
 
 Memo = dict[tuple[int, tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
+
+
+def _copy(receiver: int, msg: Message, age: int) -> Copy:
+    """``Copy(receiver, msg, age)``, made as a named tuple's own constructor makes it but
+    without its Python-level call: compiled, that call was a third of a tick's time."""
+    return tuple.__new__(Copy, (receiver, msg, age))
 
 
 # --- one tick ------------------------------------------------------------------------------------
@@ -499,7 +505,7 @@ def step(
         elif idx in lose:
             lost += 1
         else:
-            channel.append(Copy(c.receiver, c.msg, c.age + 1))
+            channel.append(_copy(c.receiver, c.msg, c.age + 1))
     # 3. every live robot decides (spec/motivation.md, spec/handshake.md)
     found = set(choice.found)
     outbox: list[Message] = []
@@ -531,17 +537,20 @@ def step(
     for msg in outbox:
         for k in range(n):
             if k != msg.sender and alive[k]:
-                channel.append(Copy(k, msg, 0))
+                channel.append(_copy(k, msg, 0))
     channel.sort()
-    return State(
-        robots=tuple(robots),
-        remaining=tuple(remaining),
-        strength=tuple(strength),
-        alive=tuple(alive),
-        fired=tuple(fired),
-        channel=tuple(channel),
-        losses_left=state.losses_left - lost,
-        clock=min(state.clock + 1, clock_cap(scenario)) if scenario.faults else 0,
+    return tuple.__new__(  # State(robots=..., clock=...), without the Python-level call
+        State,
+        (
+            tuple(robots),
+            tuple(remaining),
+            tuple(strength),
+            tuple(alive),
+            tuple(fired),
+            tuple(channel),
+            state.losses_left - lost,  # losses_left
+            min(state.clock + 1, clock_cap(scenario)) if scenario.faults else 0,  # clock
+        ),
     )
 
 
