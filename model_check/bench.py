@@ -6,7 +6,7 @@ process held before the rung, per stored state (graph, visited set and queue tog
 rungs are the standard scenarios, then a ladder of scenarios built in code from small to
 large, so the table shows where the explorer stops keeping up. The run ends with a
 comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the largest
-exhaustive graph, and one verdict line per target.
+exhaustive graph of at most a million states, and one verdict line per target.
 
 Everything runs in this process. Between rungs the previous graph is freed and collected, so
 the memory a rung adds is its own. The explorer samples its resident size every 1024 steps,
@@ -58,6 +58,9 @@ LADDER_LOSSES = range(2)
 SKIPPED = "skipped: smaller rung hit the limit"
 EXHAUSTIVE = "exhaustive"
 SCC_REPEATS = 3
+# networkx keeps dicts per node and edge (about a kilobyte per state here): the SCC
+# comparison runs on the largest exhaustive rung up to this size.
+SCC_MAX_STATES = 1_000_000
 # The explorer looks at the clock between expansions, and one expansion of a large rung can
 # take minutes (its choices multiply with the copies in flight); an alarm this much later ends it.
 ALARM_GRACE = 1.0
@@ -173,7 +176,8 @@ def run_bench(args: argparse.Namespace) -> int:
         # that hit the limit has at least as many states (every run of that one is a run of
         # this one), so it would hit the limit too: it is skipped.
         hit: dict[tuple[int, int], list[tuple[int, int]]] = {}  # family -> (delay, loss)
-        largest: tuple[int, Rung] | None = None  # the largest exhaustive rung so far
+        # The largest exhaustive rung so far that networkx can hold in memory.
+        largest: tuple[int, Rung] | None = None
         for rung in rungs:
             ch = rung.scenario.channel
             done = hit.setdefault(rung.family, []) if rung.family is not None else []
@@ -183,13 +187,18 @@ def run_bench(args: argparse.Namespace) -> int:
                 row = _measure(rung, args.rung_seconds)
                 if row.status != EXHAUSTIVE:
                     done.append((ch.delay_max, ch.loss_budget))
-                elif largest is None or (row.states or 0) > largest[0]:
+                elif (row.states or 0) <= SCC_MAX_STATES and (
+                    largest is None or (row.states or 0) > largest[0]
+                ):
                     largest = (row.states or 0, rung)
             rows.append(row)
             print(_format(row, width), file=out, flush=True)
         print(file=out)
         if largest is None:
-            print("SCC timing: no rung was explored exhaustively", file=out)
+            print(
+                f"SCC timing: no rung of at most {SCC_MAX_STATES} states was explored exhaustively",
+                file=out,
+            )
         else:
             for line in _compare_scc(largest[1].scenario):
                 print(line, file=out)
