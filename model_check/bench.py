@@ -8,9 +8,9 @@ large, so the table shows where the explorer stops keeping up. The run ends with
 comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the largest
 exhaustive graph of at most a million states, and one verdict line per target.
 
-Everything runs in this process. Between rungs the previous graph is freed and collected, so
-the memory a rung adds is its own. The explorer samples its resident size every 1024 steps,
-so the peak is the queue's longest within a few milliseconds.
+Each rung runs in a process of its own, forked from this one, so the memory a rung adds is
+its own. The explorer samples its resident size every 1024 steps, so the peak is the
+queue's longest within a few milliseconds.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import multiprocessing
 import os
 import platform
 import signal
@@ -28,6 +29,7 @@ import time
 from array import array
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
+from multiprocessing.connection import Connection
 from pathlib import Path
 from types import FrameType
 from typing import Any, TextIO, TypeVar
@@ -64,6 +66,7 @@ SCC_MAX_STATES = 1_000_000
 # The explorer looks at the clock between expansions, and one expansion of a large rung can
 # take minutes (its choices multiply with the copies in flight); an alarm this much later ends it.
 ALARM_GRACE = 1.0
+INTERRUPTED = 130  # a rung's process exits with this after Ctrl-C
 
 
 @dataclass(frozen=True)
@@ -184,7 +187,7 @@ def run_bench(args: argparse.Namespace) -> int:
             if any(ch.delay_max >= d and ch.loss_budget >= k for d, k in done):
                 row = _row(rung, SKIPPED)
             else:
-                row = _measure(rung, args.rung_seconds)
+                row = _measure_apart(rung, args.rung_seconds)
                 if row.status != EXHAUSTIVE:
                     done.append((ch.delay_max, ch.loss_budget))
                 elif (row.states or 0) <= SCC_MAX_STATES and (
@@ -290,6 +293,40 @@ class _Alarm:
         if self._armed:
             self.rang = True
             raise KeyboardInterrupt
+
+
+def _measure_apart(rung: Rung, seconds: float) -> Row:
+    """``_measure`` in a process of its own (forked, where the platform can), so the memory
+    a rung is charged is its own: within one process an allocator hands a rung the memory an
+    earlier, larger rung freed, and the growth of the resident size shows too little."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return _measure(rung, seconds)
+    ctx = multiprocessing.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_measure_into, args=(rung, seconds, send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        row: Row = receive.recv()
+    except EOFError:
+        child.join()
+        if child.exitcode == INTERRUPTED:
+            raise KeyboardInterrupt from None
+        return _row(rung, f"failed: its process ended with exit code {child.exitcode}")
+    finally:
+        child.join(timeout=5)
+        if child.is_alive():
+            child.terminate()
+    return row
+
+
+def _measure_into(rung: Rung, seconds: float, send: Connection) -> None:
+    try:
+        row = _measure(rung, seconds)
+    except KeyboardInterrupt:
+        os._exit(INTERRUPTED)  # a Ctrl-C: the parent, which had it too, stops the bench
+    send.send(row)
+    send.close()
 
 
 def _measure(rung: Rung, seconds: float) -> Row:

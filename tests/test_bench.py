@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from dataclasses import replace
 
 import pytest
@@ -122,3 +123,15 @@ def test_every_ladder_scenario_passes_the_loader() -> None:
     for rung in rungs:
         sc = rung.scenario
         assert parse_scenario(_yaml(sc), "ladder") == replace(sc, source="ladder")
+
+
+def test_a_rung_whose_process_dies_is_a_failed_row(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each rung runs in a forked process; one that ends without a row (killed for memory,
+    say) is reported as failed, with its exit code, and the bench goes on."""
+    monkeypatch.setattr("model_check.bench._measure", lambda rung, seconds: os._exit(3))
+    assert run_bench(bench_args("--rung", "two-robots-one-heavy", "--json")) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["status"] == "failed: its process ended with exit code 3"
+    assert row["states"] is None
