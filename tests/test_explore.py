@@ -1,0 +1,78 @@
+"""The explorer's storage (spec/checking.md section 1): the visited table and the queue are
+plain containers with flat-array insides; these tests hold them to the containers they
+replace, and the explorer to BFS."""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterator
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from model_check.explore import Bounds, Graph, Successor, Visited, Waiting, explore
+from reference.model import State, pack
+from reference.scenario import load_scenario
+
+from .conftest import SCENARIO_DIR, make
+
+# Keys that share their low bits collide in the table and must probe past each other.
+keys = st.one_of(
+    st.integers(-(2**63), 2**63 - 1),
+    st.integers(0, 7).map(lambda k: k << 40),
+    st.integers(-3, 3),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(keys, max_size=3000))
+def test_visited_is_a_dict_from_hash_to_first_id(added: list[int]) -> None:
+    table, model = Visited(), {}
+    for key in added:
+        is_new = key not in model
+        assert table.add(key) == (model.setdefault(key, len(model)), is_new)
+    assert len(table) == len(model)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.one_of(st.binary(max_size=600), st.none()), max_size=2000))
+def test_waiting_is_first_in_first_out(ops: list[bytes | None]) -> None:
+    """Pushes (bytes) and pops (None) in any order, across compressed blocks."""
+    queue, model = Waiting(), deque[bytes]()
+    for op in ops:
+        if op is None:
+            if model:
+                assert queue.pop() == model.popleft()
+        else:
+            queue.push(op)
+            model.append(op)
+        assert len(queue) == len(model)
+    while model:
+        assert queue.pop() == model.popleft()
+
+
+def test_a_long_queue_is_compressed() -> None:
+    """States found together share most bytes: the first 20,000 states of a lossy scenario,
+    packed, wait in a small fraction of their size, and come out as they went in."""
+    sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy-lossy.yaml")
+    packed: list[bytes] = []
+
+    def collect(graph: Graph, u: int, state: State, successors: Iterator[Successor]) -> None:
+        packed.extend(pack(nxt) for _, _, nxt, _, is_new in successors if is_new)
+
+    explore(sc, Bounds(max_states=20_000), visit=collect)
+    queue = Waiting()
+    for p in packed:
+        queue.push(p)
+    stored = sum(len(b) for b in queue.blocks) + len(queue.tail)
+    assert stored < sum(len(p) for p in packed) / 5
+    assert [queue.pop() for _ in packed] == packed
+
+
+def test_ids_follow_bfs_depth() -> None:
+    """Ids grow with depth; depth(u) is the length of the shortest path to u."""
+    graph = explore(make())
+    assert graph.complete
+    for u in range(graph.states):
+        assert graph.depth(u) == len(graph.path(u))
+    assert graph.max_depth == graph.depth(graph.states - 1)
