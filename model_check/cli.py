@@ -27,7 +27,7 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.explore import Bounds, Graph
+from model_check.explore import Bounds, Graph, default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from reference.events import LogError, log_lines, observe, read_log
@@ -130,7 +130,12 @@ def _add_bounds(command: argparse.ArgumentParser, states: str) -> None:
     """The explorer's bounds, shared by check and conform (spec/checking.md section 1)."""
     command.add_argument("--max-states", type=positive, metavar="N", help=states)
     command.add_argument("--max-seconds", type=seconds, metavar="S")
-    command.add_argument("--max-memory", type=positive, metavar="MIB", help="resident size bound")
+    command.add_argument(
+        "--max-memory",
+        type=positive,
+        metavar="MIB",
+        help="resident size bound (default: the size at start plus 80%% of the memory available)",
+    )
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -207,7 +212,8 @@ def _check(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {args.out}: expected a folder, found a file")
-    bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
+    memory = args.max_memory or default_memory_mib()
+    bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
     rows: list[dict[str, object]] = []
     statuses: list[str] = []
@@ -312,7 +318,8 @@ def _replay(args: argparse.Namespace) -> int:
 
 def _conform(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    bounds = Bounds(args.max_states, None, args.max_seconds, args.max_memory)
+    memory = args.max_memory or default_memory_mib()
+    bounds = Bounds(args.max_states, None, args.max_seconds, memory)
     if args.log.endswith(".itf.json"):
         verdict = conform_trace(scenario, args.log)
     else:

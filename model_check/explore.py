@@ -218,6 +218,19 @@ def rss_mib() -> float:
     return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
+def default_memory_mib() -> int | None:
+    """A resident-size bound for runs given none: this process's size now plus 80% of the
+    memory the system has available, so a run too large for the machine ends as
+    ``max-memory`` instead of being killed (None where /proc/meminfo is not there)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            fields = dict(line.split(":", 1) for line in f)
+        available_kib = int(fields["MemAvailable"].split()[0])
+    except (OSError, ValueError, KeyError, IndexError):
+        return None
+    return int(rss_mib() + 0.8 * available_kib / 1024)
+
+
 def explore(
     scenario: Scenario,
     bounds: Bounds = Bounds(),

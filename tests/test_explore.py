@@ -4,13 +4,23 @@ replace, and the explorer to BFS."""
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from collections.abc import Iterator
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model_check.explore import Bounds, Graph, Successor, Visited, Waiting, explore
+from model_check.explore import (
+    Bounds,
+    Graph,
+    Successor,
+    Visited,
+    Waiting,
+    default_memory_mib,
+    explore,
+    rss_mib,
+)
 from reference.model import State, pack
 from reference.scenario import load_scenario
 
@@ -76,3 +86,12 @@ def test_ids_follow_bfs_depth() -> None:
     for u in range(graph.states):
         assert graph.depth(u) == len(graph.path(u))
     assert graph.max_depth == graph.depth(graph.states - 1)
+
+
+def test_the_default_memory_bound_leaves_room_and_is_below_the_machine() -> None:
+    """spec/checking.md section 1: without --max-memory, runs stop at the size at start plus
+    80% of what the system has available."""
+    bound = default_memory_mib()
+    assert bound is not None  # Linux: /proc/meminfo is there
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**20
+    assert rss_mib() < bound < total
