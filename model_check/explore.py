@@ -196,6 +196,8 @@ class Waiting:
             self.tail = bytearray()
 
     def pop(self) -> bytes:
+        if not self.count:
+            raise IndexError("pop from an empty queue")
         if self.at >= len(self.head):
             if self.blocks:
                 self.head = zlib.decompress(self.blocks.popleft())

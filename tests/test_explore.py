@@ -8,6 +8,7 @@ import os
 from collections import deque
 from collections.abc import Iterator
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -59,6 +60,8 @@ def test_waiting_is_first_in_first_out(ops: list[bytes | None]) -> None:
         assert len(queue) == len(model)
     while model:
         assert queue.pop() == model.popleft()
+    with pytest.raises(IndexError):
+        queue.pop()
 
 
 def test_a_long_queue_is_compressed() -> None:
