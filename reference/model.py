@@ -321,7 +321,7 @@ def unpack(scenario: Scenario, data: bytes) -> State:
         for k in lengths:
             fields.append(flat[at : at + k])
             at += k
-        robots.append(tuple.__new__(RobotState, fields))  # as _copy
+        robots.append(tuple.__new__(RobotState, fields))  # fast: see _copy
     world = []
     for k in (m, n, n, len(scenario.faults)):
         world.append(flat[at : at + k])
@@ -411,7 +411,7 @@ def iter_choices(
         for gs in itertools.product(*found_opts):
             found = tuple(i for part in gs for i in part)
             for deliver, lose in _copy_combinations(copy_opts, opts.losses_left):
-                yield tuple.__new__(Choice, (faults, found, deliver, lose))  # as _copy
+                yield tuple.__new__(Choice, (faults, found, deliver, lose))  # fast: see _copy
 
 
 def _copy_combinations(
