@@ -1,28 +1,31 @@
 """Breadth-first exploration of the model's state graph (spec/checking.md section 1).
 
 The explorer knows no rule of the model: it steps every ``reference.model.choices`` of a
-state with ``step`` (sharing one memo of robot decisions, as ``successors`` does) and stores
-what it finds. States get ids in the order BFS discovers them; for each id it keeps the parent
-id and the index of the choice that led to it (so a shortest path is rebuilt by replaying
-choice indices, never stored), and the successor ids of every expanded state (so liveness can
-be judged on the whole graph afterwards). States live only in the BFS queue, packed into
-bytes while they wait (``reference.model.pack``).
+state with ``step`` (handing it the decisions each robot made before from the same record,
+spec/checking.md section 1) and stores what it finds. States get ids in the order BFS
+discovers them; for each id it keeps the parent id and the index of the choice that led to it
+(so a shortest path is rebuilt by replaying choice indices, never stored), and the successor
+ids of every expanded state (so liveness can be judged on the whole graph afterwards).
 
-The visited set maps each state's ``hash()`` to its id (:class:`Visited`). A state holds only
-ints, whose tuple hash does not depend on PYTHONHASHSEED, so ids and traces are the same in
-every run. Two different states with one 64-bit hash would be merged; :attr:`Graph.collision_odds`
-reports the chance of that, as TLC does for its fingerprints.
+A state is stored as its key (:class:`Parts`): each distinct robot state and each distinct
+channel is kept once and named by its index, so a state is a short tuple of ints (SPIN's
+collapse compression). The visited set maps the ``hash()`` of each key to the state's id
+(:class:`Visited`); a key holds only ints, whose tuple hash does not depend on
+PYTHONHASHSEED, and parts are indexed in the order BFS meets them, so ids and traces are the
+same in every run. Two different states with one 64-bit hash would be merged;
+:attr:`Graph.collision_odds` reports the chance of that, as TLC does for its fingerprints.
+States live only in the BFS queue, as keys packed into bytes while they wait.
 
 Memory is flat arrays throughout (spec/checking.md section 1): per state its hash (8 bytes),
 a visited slot (4 bytes, a table at most half full), parent (4), choice index (4), terminal
-flag (1) and successor offset (8), plus 4 bytes per transition; waiting states sit packed and
-compressed in the queue (:class:`Waiting`, about 15 bytes each). No Python object is kept
-per state.
+flag (1) and successor offset (8), plus 4 bytes per transition; waiting keys sit packed and
+compressed in the queue (:class:`Waiting`). No Python object is kept per state.
 """
 
 from __future__ import annotations
 
 import os
+import struct
 import time
 import zlib
 from array import array
@@ -32,15 +35,17 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from reference.model import (
+    MESSAGE_KINDS,
     Choice,
+    Copy,
     Memo,
+    Message,
+    RobotState,
     State,
     choices,
     initial,
     is_terminal,
-    pack,
     step,
-    unpack,
 )
 from reference.scenario import Scenario
 
@@ -84,6 +89,7 @@ class Graph:
     seconds: float = 0.0
     peak_rss_mib: float = 0.0
     visited: Visited = field(default_factory=lambda: Visited())
+    channels: int = 0  # distinct channels met, each known by its hash too (:class:`Parts`)
 
     @property
     def states(self) -> int:
@@ -107,9 +113,10 @@ class Graph:
 
     @property
     def collision_odds(self) -> float:
-        """Probability that two of the states share a 64-bit hash (birthday bound)."""
-        n = self.states
-        return min(1.0, n * (n - 1) / 2 / 2.0**64)
+        """Probability that two of the states, or two of the channels, share a 64-bit hash
+        (birthday bound)."""
+        n, c = self.states, self.channels
+        return min(1.0, (n * (n - 1) + c * (c - 1)) / 2 / 2.0**64)
 
     def successors(self, u: int) -> array:  # type: ignore[type-arg]
         return self.succ[self.succ_start[u] : self.succ_start[u + 1]]
@@ -165,14 +172,122 @@ class Visited:
         self.slots, self.mask = slots, mask
 
 
+class Parts:
+    """States as keys: short tuples of ints, from which the state is rebuilt.
+
+    A key is the number of each robot's record in :attr:`robots`, the number of the channel
+    in :attr:`channels`, then the world's ints (``remaining``, ``strength``, ``alive``,
+    ``fired``, ``losses_left``, ``clock``). Records and channels are few beside the states
+    they make up (ladder-r3-b3-d2-l0: 253 records and 1,345 channels in its first 650,000
+    states), so each is kept once and a state costs a key of ``3n + m + faults + 3`` ints.
+
+    Records are kept as objects. Channels are kept packed, a byte per value: four robots on
+    a lossy channel make tens of thousands of them, at a kilobyte each as objects. A channel
+    is known by its ``hash()``, as a state is in the visited set, so two channels with one
+    64-bit hash would be taken for one (:attr:`Graph.collision_odds` counts them too).
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.robots: list[RobotState] = []
+        self.channels: list[bytes] = []  # packed: receiver, age, then the message, per copy
+        self._robot_index: dict[RobotState, int] = {}
+        self._channel_index: dict[int, int] = {}  # by hash
+        self._seen: dict[int, tuple[RobotState, int]] = {}
+        n, m = scenario.n, scenario.m
+        self._n = n
+        # Where each world field ends in a key, after the n robot indices and the channel's.
+        self._ends = tuple(
+            n + 1 + k for k in (m, m + n, m + 2 * n, m + 2 * n + len(scenario.faults))
+        )
+        self._codec = struct.Struct(f"<{self._ends[-1] + 2}q")
+        # Every value of a copy is an age up to d_max + 1, a robot, a box, a message kind or
+        # a request type, or NONE.
+        small = max(n, m, scenario.channel.delay_max + 2, len(MESSAGE_KINDS)) < 127
+        self._copy_code = "b" if small else "i"
+
+    def forget(self) -> None:
+        """Drop the cache of robot-state objects seen since the last call (see :meth:`key`)."""
+        self._seen.clear()
+
+    SEEN = 4096
+    """At most this many objects in the cache: a state with a hundred thousand successors
+    makes a fresh record for each pusher in each, and the cache would hold them all."""
+
+    def key(self, state: State) -> tuple[int, ...]:
+        robot_index, channel_index, seen = self._robot_index, self._channel_index, self._seen
+        key: list[int] = []
+        for r in state.robots:
+            # The successors of one state share most robot-state objects (the decision memo
+            # hands out one per distinct input), and a look-up by identity costs a small part
+            # of one that hashes and compares a record of a hundred ints. The cache holds
+            # each object it names, so no id is reused while it stands.
+            hit = seen.get(id(r))
+            if hit is not None:
+                key.append(hit[1])
+                continue
+            k = robot_index.get(r)
+            if k is None:
+                k = robot_index[r] = len(self.robots)
+                self.robots.append(r)
+            if len(seen) >= self.SEEN:
+                seen.clear()
+            seen[id(r)] = (r, k)
+            key.append(k)
+        h = hash(state.channel)
+        k = channel_index.get(h)
+        if k is None:
+            k = channel_index[h] = len(self.channels)
+            flat: list[int] = []
+            for receiver, msg, age in state.channel:
+                flat += (receiver, age, *msg)
+            self.channels.append(struct.pack(f"<{len(flat)}{self._copy_code}", *flat))
+        key.append(k)
+        for part in state[1:5]:
+            key += part
+        key.append(state.losses_left)
+        key.append(state.clock)
+        return tuple(key)
+
+    def state(self, key: tuple[int, ...]) -> State:
+        """The state of a key that :meth:`key` gave."""
+        n = self._n
+        r, s, a, f = self._ends
+        packed = self.channels[key[n]]
+        flat = struct.unpack(
+            f"<{len(packed) // struct.calcsize(self._copy_code)}{self._copy_code}", packed
+        )
+        channel = tuple(
+            [
+                Copy(flat[at], Message(*flat[at + 2 : at + 7]), flat[at + 1])
+                for at in range(0, len(flat), 7)
+            ]
+        )
+        return State(
+            tuple([self.robots[k] for k in key[:n]]),
+            key[n + 1 : r],
+            key[r:s],
+            key[s:a],
+            key[a:f],
+            channel,
+            key[f],
+            key[f + 1],
+        )
+
+    def pack(self, key: tuple[int, ...]) -> bytes:
+        return self._codec.pack(*key)
+
+    def unpack(self, data: bytes) -> tuple[int, ...]:
+        return self._codec.unpack(data)
+
+
 class Waiting:
-    """The BFS queue of packed states, first in first out.
+    """The BFS queue of packed keys (:class:`Parts`), first in first out.
 
     States are discovered in id order and expanded in the same order, so the queue holds no
-    ids: the state popped is the one after the last popped. Packed states, each after its
+    ids: the state popped is the one after the last popped. Packed keys, each after its
     length, go into a tail buffer, and every full 64 KiB of it is compressed (zlib, level 1:
-    states found together share most of their bytes, so a three-robot state of about 350
-    bytes waits in about 15, for about a microsecond of compression and decompression).
+    keys found together share most of their bytes, so the 120-byte key of a three-robot,
+    three-box state waits in about 6).
     """
 
     BLOCK = 1 << 16
@@ -258,17 +373,22 @@ def explore(
         terminal=bytearray(),
     )
     visited = graph.visited
+    parts = Parts(scenario)
+    # Robot i's decisions from each distinct record (its index in parts.robots): they serve
+    # every state in which it has that record, and records are few.
+    decisions: dict[tuple[int, int], Memo] = {}
     queue = Waiting()
 
     def add(state: State, parent: int, choice_index: int, depth: int) -> tuple[int, bool]:
-        v, is_new = visited.add(hash(state))
+        key = parts.key(state)
+        v, is_new = visited.add(hash(key))
         if is_new:
             graph.parent.append(parent)
             graph.parent_choice.append(choice_index)
             if depth == len(graph.level_start):
                 graph.level_start.append(v)
             graph.terminal.append(is_terminal(state))
-            queue.push(pack(state))
+            queue.push(parts.pack(key))
         return v, is_new
 
     add(initial(scenario), -1, -1, 0)
@@ -295,7 +415,9 @@ def explore(
                 graph.stopped = "decided"
                 break
             u = graph.expanded  # the queue pops in id order
-            state = unpack(scenario, queue.pop())
+            key = parts.unpack(queue.pop())
+            state = parts.state(key)
+            memo = [decisions.setdefault(ik, {}) for ik in enumerate(key[: scenario.n])]
             depth = graph.depth(u)
             if (
                 bounds.max_depth is not None
@@ -305,8 +427,10 @@ def explore(
                 graph.stopped = "max-depth"  # BFS: every shallower state is expanded
                 break
 
-            def expand(state: State = state, u: int = u, depth: int = depth) -> Iterator[Successor]:
-                memo: Memo = {}
+            def expand(
+                state: State = state, u: int = u, depth: int = depth, memo: list[Memo] = memo
+            ) -> Iterator[Successor]:
+                parts.forget()
                 for k, choice in enumerate(choices(scenario, state)):
                     nxt = step(scenario, state, choice, memo=memo)
                     v, is_new = add(nxt, u, k, depth + 1)
@@ -322,6 +446,7 @@ def explore(
             graph.succ_start.append(len(graph.succ))
     except KeyboardInterrupt:
         graph.stopped = "interrupted"
+    graph.channels = len(parts.channels)
     graph.seconds = time.monotonic() - started
     graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
     return graph

@@ -354,7 +354,7 @@ class Oracle:
             (ln.event.robot, ln.event.msg) for ln in lines if ln.event.kind == "receive"
         )
         wanted_found = {ln.event.robot for ln in lines if ln.event.kind == "found"}
-        memo: Memo = {}
+        memo: list[Memo] = [{} for _ in node.state.robots]
         may_deliver = None
         if prefilter and "receive" in complete:
             may_deliver = _deliverable(self.scenario, node.state, set(wanted_receive))

@@ -14,9 +14,8 @@ States are nested NamedTuples of ints: immutable, hashable, comparable, and chea
 from __future__ import annotations
 
 import itertools
-import struct
-from collections.abc import Callable, Iterator
-from typing import NamedTuple, cast
+from collections.abc import Callable, Iterator, Sequence
+from typing import NamedTuple
 
 from reference.scenario import FAULT, HEAVY, Params, Scenario
 
@@ -266,78 +265,6 @@ def is_terminal(state: State) -> bool:
     return not any(state.remaining) or not any(state.alive)
 
 
-# --- a compact encoding, for the explorer's queue ------------------------------------------------
-_SCALARS = 8  # a record's leading ints, behaviour to rtype; the fields after them are tuples
-_CODECS: dict[tuple[str, int], struct.Struct] = {}
-
-
-def _codec(code: str, count: int) -> struct.Struct:
-    codec = _CODECS.get((code, count))
-    if codec is None:
-        codec = _CODECS[(code, count)] = struct.Struct(f"<{count}{code}")
-    return codec
-
-
-def pack(state: State) -> bytes:
-    """The state as a flat array of small ints, one byte each (two or eight when a value
-    needs it: only the no-saturation mutant's unbounded motivations), after a byte naming the
-    width: a fraction of the memory of the tuples, for states that wait in a queue.
-    ``unpack`` gives back an equal state."""
-    # Every field in declaration order, except that the channel's length precedes its copies
-    # and a copy's age precedes its message.
-    flat: list[int] = []
-    for r in state.robots:
-        # By index, not by name: an attribute of a named tuple costs a descriptor call.
-        flat += cast("tuple[int, ...]", r[:_SCALARS])
-        for part in cast("tuple[tuple[int, ...], ...]", r[_SCALARS:]):
-            flat += part
-    for part in state[1:5]:
-        flat += part
-    flat += (state.losses_left, state.clock, len(state.channel))
-    for c in state.channel:
-        flat += (c.receiver, c.age)
-        flat += c.msg
-    for code in "bhq":
-        try:
-            return code.encode() + _codec(code, len(flat)).pack(*flat)
-        except struct.error:
-            continue
-    # A value grows by a bounded amount per tick, so no run that fits in memory gets here.
-    raise OverflowError("a state value does not fit 64 bits")
-
-
-def unpack(scenario: Scenario, data: bytes) -> State:
-    """The state ``pack`` encoded, rebuilt for ``scenario`` (which fixes every length)."""
-    code = chr(data[0])
-    flat = _codec(code, (len(data) - 1) // struct.calcsize(code)).unpack_from(data, 1)
-    n, m = scenario.n, scenario.m
-    slots, pairs = m + m * n, m * n
-    lengths = (slots, m, slots, slots, slots, pairs, pairs, pairs, pairs)
-    robots = []
-    at = 0
-    for _ in range(n):
-        fields: list[int | tuple[int, ...]] = list(flat[at : at + _SCALARS])
-        at += _SCALARS
-        for k in lengths:
-            fields.append(flat[at : at + k])
-            at += k
-        robots.append(tuple.__new__(RobotState, fields))  # fast: see _copy
-    world = []
-    for k in (m, n, n, len(scenario.faults)):
-        world.append(flat[at : at + k])
-        at += k
-    losses_left, clock, copies = flat[at : at + 3]
-    at += 3
-    channel = []
-    for _ in range(copies):
-        msg = tuple.__new__(Message, flat[at + 2 : at + 7])
-        channel.append(_copy(flat[at], msg, flat[at + 1]))
-        at += 7
-    remaining, strength, alive, fired = world
-    world_fields = (remaining, strength, alive, fired, tuple(channel), losses_left, clock)
-    return tuple.__new__(State, (tuple(robots), *world_fields))
-
-
 # --- the environment ------------------------------------------------------------------------------
 def options(scenario: Scenario, state: State) -> Options:
     """Every nondeterministic item of the next tick, in a fixed order (spec/model.md 4)."""
@@ -421,6 +348,16 @@ def _copy_combinations(
     in odometer order (the last copy fastest): the order of ``itertools.product`` with the
     over-budget combinations left out, but never generated, so a state with many copies in
     flight and a small budget costs what it has, not 3**copies."""
+    # A copy's options end with its loss when it may be lost (an option list may be empty).
+    if sum(1 for o in copy_opts if o and o[-1][1] == 2) <= budget:
+        # No combination is over budget: the product itself, a tenth of the recursion's cost
+        # per choice, whose every yield climbs one generator per copy.
+        for combo in itertools.product(*copy_opts):
+            yield (
+                tuple([idx for idx, what in combo if what == 0]),
+                tuple([idx for idx, what in combo if what == 2]),
+            )
+        return
     picks: list[tuple[int, int]] = []
 
     def extend(k: int, losses: int) -> Iterator[tuple[tuple[int, ...], tuple[int, ...]]]:
@@ -437,22 +374,24 @@ def _copy_combinations(
             yield from extend(k + 1, losses + (what == 2))
             picks.pop()
 
-    return extend(0, 0)
+    yield from extend(0, 0)
 
 
 def successors(scenario: Scenario, state: State) -> list[tuple[Choice, State]]:
     """``[(choice, step(scenario, state, choice)) for choice in choices(...)]``.
 
     The choices of one state mostly differ in a few copies, so most robots see the same
-    inbox under many of them; a memo shared across the choices lets each robot decide once
-    per distinct input instead of once per choice. It caches ``_decide``, a pure function,
-    and changes no result.
+    inbox under many of them; a memo per robot shared across the choices lets each robot
+    decide once per distinct input instead of once per choice. It caches ``_decide``, a pure
+    function, and changes no result.
     """
-    memo: Memo = {}
+    memo: list[Memo] = [{} for _ in state.robots]
     return [(c, step(scenario, state, c, memo=memo)) for c in choices(scenario, state)]
 
 
-Memo = dict[tuple[int, tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
+Memo = dict[tuple[tuple[Message, ...], int, bool], tuple[RobotState, tuple[Message, ...]]]
+"""The decisions of one robot from one record: (inbox, strength, whether its search ended)
+to (its next record, the messages it sent)."""
 
 
 def _copy(receiver: int, msg: Message, age: int) -> Copy:
@@ -467,7 +406,7 @@ def step(
     state: State,
     choice: Choice,
     record: list[tuple[int, Factors]] | None = None,
-    memo: Memo | None = None,
+    memo: Sequence[Memo] | None = None,
     sent: list[Message] | None = None,
 ) -> State:
     """The state one tick later under ``choice`` (spec/model.md section 3).
@@ -475,8 +414,10 @@ def step(
     ``record``, when given, receives ``(robot, factors)`` for every slot of every live robot
     (but its help slots for itself); ``sent`` receives every message broadcast in the tick, in
     order (the channel shows no broadcast that nobody is alive to receive). Neither changes
-    the result. ``memo`` caches robot decisions across calls from one and the same ``state``
-    (``successors`` passes a fresh one per state); it is ignored with ``record``.
+    the result. ``memo[i]`` caches the decisions of robot ``i`` from its record in ``state``,
+    so it serves every call in which that robot's record is equal: ``successors`` passes
+    fresh ones per state, the explorer keeps one per distinct record. It is ignored with
+    ``record``.
     """
     n = scenario.n
     alive = list(state.alive)
@@ -518,12 +459,13 @@ def step(
                 scenario, i, robots[i], inbox[i], strength[i], i in found, outbox, record
             )
             continue
-        key = (i, tuple(inbox[i]), strength[i], i in found)
-        if key not in memo:
+        mine = memo[i]
+        key = (tuple(inbox[i]), strength[i], i in found)
+        if key not in mine:
             said: list[Message] = []
-            decided = _decide(scenario, i, robots[i], inbox[i], strength[i], key[3], said, None)
-            memo[key] = (decided, tuple(said))
-        robots[i], sent_now = memo[key]
+            decided = _decide(scenario, i, robots[i], inbox[i], strength[i], key[2], said, None)
+            mine[key] = (decided, tuple(said))
+        robots[i], sent_now = mine[key]
         outbox.extend(sent_now)
     # 4. the world moves the boxes (spec/world.md section 2)
     remaining = list(state.remaining)

@@ -41,7 +41,7 @@ needs_compiled = pytest.mark.skipif(not COMPILED, reason="this install runs the 
 @settings(max_examples=40, deadline=None)
 @given(st.data())
 def test_compiled_and_source_step_alike(data: st.DataObject) -> None:
-    """Same choices in the same order, same successors, same packing, along drawn runs."""
+    """Same choices in the same order and same successors, along drawn runs."""
     source = _source()
     sc: Scenario = data.draw(scenarios())
     sc = dataclasses.replace(sc, mutant=data.draw(st.sampled_from(["", *model.MUTANTS])))
@@ -52,9 +52,6 @@ def test_compiled_and_source_step_alike(data: st.DataObject) -> None:
         assert source.is_terminal(s) == model.is_terminal(s)
         late = list(source.iter_choices(sc, s, lose_late=True))
         assert late == list(model.iter_choices(sc, s, lose_late=True))
-        packed = model.pack(s)
-        assert source.pack(s) == packed
-        assert model.unpack(sc, packed) == s
 
 
 @needs_compiled

@@ -4,6 +4,7 @@ replace, and the explorer to BFS."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections import deque
 from collections.abc import Iterator
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 from model_check.explore import (
     Bounds,
     Graph,
+    Parts,
     Successor,
     Visited,
     Waiting,
@@ -22,8 +24,9 @@ from model_check.explore import (
     explore,
     rss_mib,
 )
-from reference.model import State, pack
-from reference.scenario import load_scenario
+from model_check.strategies import runs, scenarios
+from reference.model import MUTANTS, State, initial
+from reference.scenario import Scenario, load_scenario
 
 from .conftest import SCENARIO_DIR, make
 
@@ -64,14 +67,33 @@ def test_waiting_is_first_in_first_out(ops: list[bytes | None]) -> None:
         queue.pop()
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_a_key_gives_back_its_state(data: st.DataObject) -> None:
+    """spec/checking.md section 1: the key of a state (parts by index, world by value)
+    rebuilds an equal state, and equal keys are equal states, along drawn runs of drawn
+    scenarios (faults and mutants included)."""
+    sc: Scenario = data.draw(scenarios())
+    sc = dataclasses.replace(sc, mutant=data.draw(st.sampled_from(["", *MUTANTS])))
+    parts = Parts(sc)
+    states = [initial(sc)] + [s for _, s in data.draw(runs(sc, max_ticks=25))]
+    keys = [parts.key(s) for s in states]
+    for s, key in zip(states, keys, strict=True):
+        assert parts.state(key) == s
+        assert parts.unpack(parts.pack(key)) == key
+    assert len(set(keys)) == len(set(states))
+
+
 def test_a_long_queue_is_compressed() -> None:
-    """States found together share most bytes: the first 20,000 states of a lossy scenario,
-    packed, wait in a small fraction of their size, and come out as they went in."""
+    """States found together share most bytes: the keys of the first 20,000 states of a
+    lossy scenario, packed, wait in a small fraction of their size and come out as they
+    went in."""
     sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy-lossy.yaml")
+    parts = Parts(sc)
     packed: list[bytes] = []
 
     def collect(graph: Graph, u: int, state: State, successors: Iterator[Successor]) -> None:
-        packed.extend(pack(nxt) for _, _, nxt, _, is_new in successors if is_new)
+        packed.extend(parts.pack(parts.key(nxt)) for _, _, nxt, _, is_new in successors if is_new)
 
     explore(sc, Bounds(max_states=20_000), visit=collect)
     queue = Waiting()

@@ -6,6 +6,7 @@ Each test names the rule of spec/ it checks. Runs are drawn with the simulator's
 
 from __future__ import annotations
 
+import itertools
 import random
 
 from hypothesis import given, settings
@@ -18,16 +19,15 @@ from reference.model import (
     P_JOINT,
     P_PUSH,
     P_TRY,
+    Choice,
     Factors,
     State,
     choices,
     initial,
     is_terminal,
     options,
-    pack,
     slot_task,
     step,
-    unpack,
 )
 from reference.scenario import Scenario
 from reference.simulate import draw
@@ -162,14 +162,40 @@ def test_a_heavy_box_never_moves_with_one_pusher(sc: Scenario, rng: random.Rando
                 assert sum(after.strength[i] for i in who) >= box.weight
 
 
+def odometer(sc: Scenario, state: State) -> list[Choice]:
+    """spec/model.md section 4.2 read literally: the whole product of the items' options,
+    first fault slowest and last copy fastest, over-budget combinations skipped."""
+    if is_terminal(state):
+        return []
+    opts = options(sc, state)
+    items: list[list[tuple[str, int]]] = []
+    for f, forced in opts.faults:
+        items.append([("fault", f)] if forced else [("", f), ("fault", f)])
+    for i, forced in opts.found:
+        items.append([("found", i)] if forced else [("found", i), ("", i)])
+    for idx, can_hold, can_lose in opts.copies:
+        items.append([("deliver", idx)] + [("", idx)] * can_hold + [("lose", idx)] * can_lose)
+    listed = []
+    for combo in itertools.product(*items):
+        picked = [
+            tuple(x for w, x in combo if w == what)
+            for what in ("fault", "found", "deliver", "lose")
+        ]
+        if len(picked[3]) <= opts.losses_left:
+            listed.append(Choice(*picked))
+    return listed
+
+
 @RUNS
 @given(st.data())
-def test_pack_gives_back_an_equal_state(data: st.DataObject) -> None:
-    """reference.model.pack/unpack (the explorer's queue): every reachable state round-trips."""
+def test_choices_are_the_odometer_of_section_4_2(data: st.DataObject) -> None:
+    """spec/model.md 4.2: ``choices`` (which never generates an over-budget combination)
+    lists exactly the filtered product, in its order, along drawn runs."""
     sc = data.draw(scenarios())
     state = initial(sc)
     for _ in range(data.draw(st.integers(0, 25))):
-        assert unpack(sc, pack(state)) == state
+        listed = choices(sc, state)
+        assert listed == odometer(sc, state)
         if is_terminal(state):
             break
-        state = step(sc, state, data.draw(st.sampled_from(choices(sc, state))))
+        state = step(sc, state, data.draw(st.sampled_from(listed)))
