@@ -280,6 +280,12 @@ class Parts:
         return self._codec.unpack(data)
 
 
+DECISIONS = 1024
+"""The explorer keeps the decisions of this many (robot, record) pairs, those used last: a
+decision holds a record of about a kilobyte, and BFS meets a record in states it found close
+together, so few are needed for most hits."""
+
+
 class Waiting:
     """The BFS queue of packed keys (:class:`Parts`), first in first out.
 
@@ -374,8 +380,8 @@ def explore(
     )
     visited = graph.visited
     parts = Parts(scenario)
-    # Robot i's decisions from each distinct record (its index in parts.robots): they serve
-    # every state in which it has that record, and records are few.
+    # Robot i's decisions from each distinct record (its number in parts): they serve every
+    # state in which it has that record; the DECISIONS used last are kept.
     decisions: dict[tuple[int, int], Memo] = {}
     queue = Waiting()
 
@@ -417,7 +423,15 @@ def explore(
             u = graph.expanded  # the queue pops in id order
             key = parts.unpack(queue.pop())
             state = parts.state(key)
-            memo = [decisions.setdefault(ik, {}) for ik in enumerate(key[: scenario.n])]
+            memo = []
+            for ik in enumerate(key[: scenario.n]):
+                mine = decisions.pop(ik, None)  # and back in last: least recently used first
+                if mine is None:
+                    mine = {}
+                    if len(decisions) >= DECISIONS:
+                        del decisions[next(iter(decisions))]
+                decisions[ik] = mine
+                memo.append(mine)
             depth = graph.depth(u)
             if (
                 bounds.max_depth is not None

@@ -350,8 +350,8 @@ def _copy_combinations(
     flight and a small budget costs what it has, not 3**copies."""
     # A copy's options end with its loss when it may be lost (an option list may be empty).
     if sum(1 for o in copy_opts if o and o[-1][1] == 2) <= budget:
-        # No combination is over budget: the product itself, a tenth of the recursion's cost
-        # per choice, whose every yield climbs one generator per copy.
+        # No combination is over budget: the product itself, which halves what a choice
+        # costs on the bench's rungs (every yield of the recursion climbs a generator per copy).
         for combo in itertools.product(*copy_opts):
             yield (
                 tuple([idx for idx, what in combo if what == 0]),
