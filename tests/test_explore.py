@@ -25,7 +25,7 @@ from model_check.explore import (
     rss_mib,
 )
 from model_check.strategies import runs, scenarios
-from reference.model import MUTANTS, State, initial
+from reference.model import MUTANTS, State, initial, successors
 from reference.scenario import Scenario, load_scenario
 
 from .conftest import SCENARIO_DIR, make
@@ -82,6 +82,31 @@ def test_a_key_gives_back_its_state(data: st.DataObject) -> None:
         assert parts.state(key) == s
         assert parts.unpack(parts.pack(key)) == key
     assert len(set(keys)) == len(set(states))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_the_explorer_steps_as_successors_does(data: st.DataObject) -> None:
+    """spec/checking.md section 1: the keys and the decisions shared across states change
+    nothing. Every expanded state's successors are ``successors``' (fresh caches), and
+    an id always names one and the same state, a different one for each id."""
+    sc: Scenario = data.draw(scenarios())
+    sc = dataclasses.replace(sc, mutant=data.draw(st.sampled_from(["", *MUTANTS])))
+    named: dict[int, State] = {0: initial(sc)}
+
+    def visit(graph: Graph, u: int, state: State, found: Iterator[Successor]) -> None:
+        assert named[u] == state
+        listed = list(found)
+        assert [(c, nxt) for _, c, nxt, _, _ in listed] == successors(sc, state)
+        for _, _, nxt, v, is_new in listed:
+            if is_new:
+                assert v == len(named)  # the next id
+                named[v] = nxt
+            else:
+                assert named[v] == nxt
+
+    graph = explore(sc, Bounds(max_states=400), visit=visit)
+    assert len(set(named.values())) == len(named) == graph.states
 
 
 def test_a_long_queue_is_compressed() -> None:
