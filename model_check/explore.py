@@ -45,6 +45,7 @@ from reference.model import (
     choices,
     initial,
     is_terminal,
+    iter_choices,
     step,
 )
 from reference.scenario import Scenario
@@ -400,23 +401,29 @@ def explore(
     add(initial(scenario), -1, -1, 0)
     next_check = 0
     next_report = started + 2.0
+
+    def bound_hit() -> str | None:
+        """The bound hit, looked at once 1024 steps have passed since the last look: steps,
+        not expansions, since one state may have a hundred thousand successors."""
+        nonlocal next_check, next_report
+        if bounds.max_states is not None and graph.states >= bounds.max_states:
+            return "max-states"  # and states are left to expand
+        if graph.transitions < next_check:
+            return None
+        next_check = graph.transitions + 1024
+        reason = _bound_hit(graph, bounds, started)
+        if reason is None and progress is not None and time.monotonic() >= next_report:
+            next_report = time.monotonic() + 2.0
+            graph.seconds = time.monotonic() - started
+            graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
+            progress(graph, len(queue))
+        return reason
+
     try:
         while queue:
-            if bounds.max_states is not None and graph.states >= bounds.max_states:
-                graph.stopped = "max-states"  # and states are left to expand
+            graph.stopped = bound_hit()
+            if graph.stopped is not None:
                 break
-            # Every 1024 steps, not expansions: one state may have thousands of successors.
-            if graph.transitions >= next_check:
-                next_check = graph.transitions + 1024
-                reason = _bound_hit(graph, bounds, started)
-                if reason is not None:
-                    graph.stopped = reason
-                    break
-                if progress is not None and time.monotonic() >= next_report:
-                    next_report = time.monotonic() + 2.0
-                    graph.seconds = time.monotonic() - started
-                    graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
-                    progress(graph, len(queue))
             if stop is not None and stop():
                 graph.stopped = "decided"
                 break
@@ -445,7 +452,11 @@ def explore(
                 state: State = state, u: int = u, depth: int = depth, memo: list[Memo] = memo
             ) -> Iterator[Successor]:
                 parts.forget()
-                for k, choice in enumerate(choices(scenario, state)):
+                # One at a time: the choices of a state can outnumber the memory.
+                for k, choice in enumerate(iter_choices(scenario, state)):
+                    reason = bound_hit()
+                    if reason is not None:
+                        raise _Cut(reason)
                     nxt = step(scenario, state, choice, memo=memo)
                     v, is_new = add(nxt, u, k, depth + 1)
                     graph.succ.append(v)
@@ -453,17 +464,32 @@ def explore(
                     yield k, choice, nxt, v, is_new
 
             successors = expand()
-            if visit is not None:
-                visit(graph, u, state, successors)
-            for _ in successors:
-                pass
+            try:
+                if visit is not None:
+                    visit(graph, u, state, successors)
+                for _ in successors:
+                    pass
+            except _Cut as cut:
+                # u stays unexpanded: the visit never saw its end, and its successors found
+                # so far wait in the queue like any other state found.
+                graph.stopped = cut.reason
+                break
             graph.succ_start.append(len(graph.succ))
     except KeyboardInterrupt:
         graph.stopped = "interrupted"
+    del graph.succ[graph.succ_start[-1] :]  # those of a state whose expansion was cut
     graph.channels = len(parts.channels)
     graph.seconds = time.monotonic() - started
     graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
     return graph
+
+
+class _Cut(Exception):
+    """A bound hit in the middle of an expansion."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
 
 
 def _bound_hit(graph: Graph, bounds: Bounds, started: float) -> str | None:

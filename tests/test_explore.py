@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from model_check.check import check
 from model_check.explore import (
     Bounds,
     Graph,
@@ -22,8 +23,10 @@ from model_check.explore import (
     Waiting,
     default_memory_mib,
     explore,
+    replay,
     rss_mib,
 )
+from model_check.properties import BY_NAME
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, State, initial, successors
 from reference.scenario import Scenario, load_scenario
@@ -96,17 +99,36 @@ def test_the_explorer_steps_as_successors_does(data: st.DataObject) -> None:
 
     def visit(graph: Graph, u: int, state: State, found: Iterator[Successor]) -> None:
         assert named[u] == state
-        listed = list(found)
-        assert [(c, nxt) for _, c, nxt, _, _ in listed] == successors(sc, state)
-        for _, _, nxt, v, is_new in listed:
+        listed = []
+        for _, c, nxt, v, is_new in found:  # one by one: the bound may cut the expansion
+            listed.append((c, nxt))
             if is_new:
                 assert v == len(named)  # the next id
                 named[v] = nxt
             else:
                 assert named[v] == nxt
+        assert listed == successors(sc, state)
 
     graph = explore(sc, Bounds(max_states=400), visit=visit)
     assert len(set(named.values())) == len(named) == graph.states
+
+
+@pytest.mark.parametrize("limit", [2, 30, 300])
+def test_a_bound_cuts_an_expansion_cleanly(limit: int) -> None:
+    """spec/checking.md section 1, bounds: a bound is looked at inside an expansion too, so
+    a state with hundreds of successors does not carry the run past it. The state being
+    expanded stays unexpanded, with no successor listed, and no verdict takes it for a
+    state without successors (no deadlock is made up)."""
+    sc = load_scenario(SCENARIO_DIR / "four-robots-two-heavy-lossy.yaml")
+    graph = explore(sc, Bounds(max_states=limit))
+    assert graph.stopped == "max-states"
+    assert graph.states == limit
+    assert len(graph.succ) == graph.succ_start[-1]
+    for u in range(graph.expanded):
+        state = replay(sc, graph.path(u))[-1][1] if u else initial(sc)
+        assert len(graph.successors(u)) == len(successors(sc, state))
+    _, verdicts = check(sc, [BY_NAME["no-deadlock"]], Bounds(max_states=limit))
+    assert [v.status for v in verdicts] == ["unknown"]
 
 
 def test_a_long_queue_is_compressed() -> None:
