@@ -34,6 +34,8 @@ KINDS = ("send", "receive", "activate", "release", "found", "fault", "moved", "m
 COMPLETABLE = KINDS[:-1]
 """Kinds a header may declare complete: all but ``motivation`` (spec/event-log.md 3)."""
 MAX_LINE = 65536
+MAX_LOG_BYTES = 256 << 20
+"""A log larger than this is refused unread (spec/event-log.md section 5)."""
 MAX_NUMBER = 10**9
 REQUEST_TYPES = {HEAVY: "heavy", FAULT: "fault"}
 
@@ -438,7 +440,7 @@ class Reader:
 
 def read_log(path: str | Path, scenario: Scenario) -> Log:
     """Read an event log of ``scenario`` from a file (spec/event-log.md section 5)."""
-    return parse_log(read_input(path, "the log", LogError), scenario, str(path))
+    return parse_log(read_input(path, "the log", LogError, MAX_LOG_BYTES), scenario, str(path))
 
 
 def _split(data: bytes, source: str) -> Iterator[tuple[int, dict[str, Any]]]:

@@ -168,6 +168,12 @@ _PATTERN_WORDS = {
     "^[A-Za-z0-9_-]+$": "made of letters, digits, '_' and '-'",
 }
 _YAML_TAG = "tag:yaml.org,2002:"
+MAX_INTEGER = 10**9
+"""The largest integer a scenario may hold (spec/scenario-format.md section 2): far above any
+meaningful tick count, distance or strength, and small enough for every integer of a state
+to fit the explorer's 64-bit keys whatever the arithmetic on it."""
+MAX_SCENARIO_BYTES = 1 << 20
+"""A scenario file larger than this is refused unread (spec/scenario-format.md section 4.1)."""
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
@@ -177,7 +183,7 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     read, is not UTF-8, is not YAML, or breaks the schema or a semantic rule.
     """
     source = os.fspath(path)
-    raw = read_input(source, "the scenario", ScenarioError)
+    raw = read_input(source, "the scenario", ScenarioError, MAX_SCENARIO_BYTES)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -189,17 +195,34 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     return parse_scenario(text, source)
 
 
-def read_input(path: str | os.PathLike[str], what: str, error: type[ValueError]) -> bytes:
-    """The bytes of an input file, or ``error`` saying in one line why they cannot be read."""
+def read_input(
+    path: str | os.PathLike[str], what: str, error: type[ValueError], limit: int
+) -> bytes:
+    """The bytes of an input file, or ``error`` saying in one line why they cannot be read.
+
+    At most ``limit`` bytes are read: a larger file (or an endless one, ``/dev/zero``) is
+    refused before it fills the memory."""
     name = os.fspath(path)
     try:
-        return Path(name).read_bytes()
+        with open(name, "rb") as f:
+            data = f.read(limit + 1)
+        if len(data) > limit:
+            raise error(f"{name}: cannot read {what}: expected at most {_size(limit)}, found more")
+        return data
+    except ValueError as exc:  # a NUL in the name
+        if isinstance(exc, error):
+            raise
+        raise error(f"{name!r}: cannot read {what}: {exc}") from None
     except FileNotFoundError:
         raise error(f"{name}: cannot read {what}: no such file") from None
     except IsADirectoryError:
         raise error(f"{name}: cannot read {what}: it is a directory") from None
     except OSError as exc:
         raise error(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
+
+
+def _size(limit: int) -> str:
+    return f"{limit >> 20} MiB" if limit >= 1 << 20 else f"{limit} bytes"
 
 
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:
@@ -558,6 +581,15 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
             )
             for name in missing
         ]
+    if kind == "maximum" and value == MAX_INTEGER:
+        return [
+            _Problem.at(
+                lines.line(path),
+                path,
+                f"expected an integer <= {MAX_INTEGER} (every integer of a scenario is),"
+                f" found {_found(instance, error.schema)}",
+            )
+        ]
     if kind == "additionalProperties":
         known = list(_resolve(error.schema).get("properties", {}))
         problems = []
@@ -652,6 +684,8 @@ def _describe(schema: Any) -> str:
     if types in ("integer", "number"):
         noun = "an integer" if types == "integer" else "a number"
         low, high = schema.get("minimum"), schema.get("maximum")
+        if high == MAX_INTEGER:
+            high = None  # every integer's cap, said only to a value above it (_translate)
         if low is not None and high is not None:
             return f"{noun} between {low} and {high}"
         if "exclusiveMinimum" in schema:

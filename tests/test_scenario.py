@@ -12,6 +12,8 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
+from hypothesis import given
+from hypothesis import strategies as st
 
 from reference.scenario import (
     Box,
@@ -544,6 +546,45 @@ def test_directory(tmp_path: Path) -> None:
     """spec/scenario-format.md section 4.1: a directory is not a scenario file."""
     with pytest.raises(ScenarioError, match="it is a directory"):
         load_scenario(tmp_path)
+
+
+def test_a_file_too_large_is_refused_unread(tmp_path: Path) -> None:
+    """spec/scenario-format.md section 4.1: at most 1 MiB is read, so an endless input
+    (``/dev/zero``) ends in an error, not a full memory."""
+    path = tmp_path / "big.yaml"
+    path.write_bytes(TEAM.encode() + b"#" * (1 << 20))
+    with pytest.raises(
+        ScenarioError, match=r"big\.yaml: cannot read the scenario: expected at most 1 MiB"
+    ):
+        load_scenario(path)
+    with pytest.raises(ScenarioError, match="expected at most 1 MiB, found more"):
+        load_scenario("/dev/zero")
+    with pytest.raises(ScenarioError, match="embedded null byte"):
+        load_scenario("a\x00b.yaml")
+
+
+CAPPED = {
+    "boxes[0].distance": TEAM.replace("distance: 4", "distance: {v}"),
+    "boxes[0].weight": TEAM.replace("weight: 3", "weight: {v}"),
+    "robots[0].strength": TEAM.replace("strength: 2", "strength: {v}", 1),
+    "params.tau": TEAM + "params: {{tau: {v}}}\n",
+    "params.theta": TEAM + "params: {{theta: {v}}}\n",
+    "channel.loss_budget": TEAM + "channel: {{loss_budget: {v}}}\n",
+}
+
+
+@given(field=st.sampled_from(sorted(CAPPED)), excess=st.integers(1, 2**70))
+def test_every_integer_is_at_most_a_billion(field: str, excess: int) -> None:
+    """spec/scenario-format.md section 2: "Integer" means at most 10^9 (a larger value would
+    overflow the explorer's 64-bit keys); above it the message says so, at the cap it does
+    not."""
+    big = 10**9 + excess
+    message = error(CAPPED[field].format(v=big))
+    assert f"{field}: expected an integer <= 1000000000 (every integer of a scenario is)" in message
+    assert message.endswith(f"found {big}")
+    at_cap = CAPPED[field].format(v=10**9)
+    if field != "boxes[0].weight":  # rule 3.6 refuses that one: a box no one moves
+        parse_scenario(at_cap)
 
 
 def test_not_utf8(tmp_path: Path) -> None:
