@@ -24,6 +24,12 @@ def seconds(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, found {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0, found {text}")
+    if not 0 < value <= MAX_SECONDS:  # nan and inf too: a bound must bound
+        raise argparse.ArgumentTypeError(
+            f"expected a number of seconds > 0 and at most {MAX_SECONDS:g}, found {text}"
+        )
     return value
+
+
+MAX_SECONDS = 1e9
+"""About 31 years: more is no bound (and overflows the bench's interval timer)."""

@@ -14,7 +14,9 @@ import dataclasses
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
+from typing import TextIO
 
 from model_check import bench
 from model_check.arguments import positive, seconds, whole_number
@@ -23,11 +25,12 @@ from model_check.counterexample import (
     TraceError,
     confirm,
     load_trace,
+    portable,
     print_path,
     trace_path,
     write_counterexample,
 )
-from model_check.explore import Bounds, Graph, default_memory_mib
+from model_check.explore import Bounds, Graph, default_memory_mib, rss_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from reference.events import LogError, log_lines, observe, read_log
@@ -140,39 +143,57 @@ def _add_bounds(command: argparse.ArgumentParser, states: str) -> None:
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
+    written: dict[Path, str] = {Path(args.scenario).resolve(): "the scenario"}
     for flag, value in (("--out", args.out), ("--log", args.log)):
-        if value is not None and (
-            Path(value).is_dir() or not Path(value).parent.resolve().is_dir()
-        ):
+        if value is None:
+            continue
+        if Path(value).is_dir() or not Path(value).parent.resolve().is_dir():
             raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
+        target = Path(value).resolve()
+        if target in written:
+            raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
+        written[target] = flag
     ticks = args.ticks or scenario.simulation.ticks
-    states = [initial(scenario)]
+    final = initial(scenario)
+    taken = 0
+    # Only what a file was asked for is kept, and the memory is watched: a run of a billion
+    # ticks that writes nothing needs none, one that writes a trace stops before it is killed.
+    states = [final] if args.out is not None else []
     steps = []
     events = []
+    memory = default_memory_mib()
     print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
     for tick in run(scenario, args.seed, ticks):
         if not args.quiet:
-            print("\n".join(timeline(scenario, states[-1], tick)))
-        seen = observe(scenario, states[-1], tick.choice, tick.state, tick.sent, motivation=True)
-        events.append((tick.tick, seen))
-        states.append(tick.state)
-        steps.append(tick.choice)
-    final = states[-1]
+            print("\n".join(timeline(scenario, final, tick)))
+        if args.log is not None:
+            seen = observe(scenario, final, tick.choice, tick.state, tick.sent, motivation=True)
+            events.append((tick.tick, seen))
+        if args.out is not None:
+            states.append(tick.state)
+            steps.append(tick.choice)
+        final, taken = tick.state, tick.tick
+        if taken % 4096 == 0 and memory is not None and rss_mib() >= memory:
+            raise UsageError(
+                f"--ticks {ticks}: stopped at tick {taken}, the run kept for --out or --log"
+                f" has outgrown the memory ({memory} MiB): expected fewer ticks"
+            )
     if args.log is not None:
         source = f"help-alliance simulate, seed {args.seed}"
-        write_text(args.log, "".join(log_lines(scenario, events, len(steps), source=source)))
-        print(f"event log: {args.log} ({len(steps)} ticks)")
+        write_text(args.log, "".join(log_lines(scenario, events, taken, source=source)))
+        print(f"event log: {args.log} ({taken} ticks)")
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
     if args.out is not None:
         trace = trace_to_itf(
             scenario, states, steps, source=f"help-alliance simulate, seed {args.seed}"
         )
+        trace["#meta"]["scenario-file"] = portable(args.scenario)  # so replay finds it
         write_json(args.out, trace)
         print(f"trace: {args.out} ({len(states)} states)")
     if not left:
-        print(f"mission complete at tick {len(states) - 1}")
+        print(f"mission complete at tick {taken}")
         return 0
-    print(f"mission not complete after {len(states) - 1} ticks; boxes left: {', '.join(left)}")
+    print(f"mission not complete after {taken} ticks; boxes left: {', '.join(left)}")
     return 1
 
 
@@ -209,9 +230,16 @@ def _check(args: argparse.Namespace) -> int:
         print(f"the standard set: {len(files)} scenarios; left out (millions of states, name")
         print(f"them to check them under bounds): {', '.join(left) or 'none'}")
     scenarios = [load_scenario(f) for f in files]  # every scenario loads before any runs
+    named: dict[str, str] = {}
+    for file, scenario in zip(files, scenarios, strict=True):
+        if scenario.name in named:  # their counterexamples would overwrite each other
+            raise UsageError(
+                f"{file}: scenario {scenario.name} again (as in {named[scenario.name]}):"
+                " expected each scenario once"
+            )
+        named[scenario.name] = file
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {args.out}: expected a folder, found a file")
+    _writable_folder(out, "--out")  # now, not after an hour of exploring
     memory = args.max_memory or default_memory_mib()
     bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
@@ -239,6 +267,18 @@ def _check(args: argparse.Namespace) -> int:
     if VIOLATED in statuses:
         return 1
     return 2 if UNKNOWN in statuses else 0
+
+
+def _writable_folder(folder: Path, flag: str) -> None:
+    """Make ``folder`` if need be and try writing in it, or say why it cannot be written."""
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{flag} {folder}: expected a folder, found a file")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise UsageError(f"{flag} {folder}: cannot write there: {e.strerror or e}") from None
 
 
 MARKS = {HOLDS: "+", VIOLATED: "X", UNKNOWN: "?", "n/a": "-"}
@@ -280,7 +320,6 @@ def _report(
         "collision_odds": graph.collision_odds,
     }
     if v.status == VIOLATED and v.counterexample is not None:
-        out.mkdir(parents=True, exist_ok=True)
         path = trace_path(out, scenario, v.prop.name)
         states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
         loop = v.counterexample.loop
@@ -331,7 +370,43 @@ def _conform(args: argparse.Namespace) -> int:
     return verdict.exit_code
 
 
+class _Stdout:
+    """Standard output that goes quiet once its reader has gone (``check | head``): the
+    command still runs to its end, writes every file it was asked for, and exits with its
+    own code, not with whatever the last print left."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.gone = False
+
+    def write(self, text: str) -> int:
+        if not self.gone:
+            try:
+                return self.stream.write(text)
+            except BrokenPipeError:
+                self._go()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.gone:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._go()
+
+    def _go(self) -> None:
+        self.gone = True
+        # The interpreter flushes the stream once more at exit; let that land nowhere.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), self.stream.fileno())
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
+    if sys.stdout is None:  # started with standard output closed (``>&-``)
+        print("help-alliance: error: the standard output is closed", file=sys.stderr)
+        return 2
     args = _parser().parse_args(argv)
     commands = {
         "simulate": _simulate,
@@ -340,15 +415,20 @@ def main(argv: list[str] | None = None) -> int:
         "bench": bench.run_bench,
         "conform": _conform,
     }
+    stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
     try:
-        return commands[args.command](args)
+        code = commands[args.command](args)
+        sys.stdout.flush()
+        return code
     except (ScenarioError, UsageError, TraceError, LogError) as e:
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
-    except BrokenPipeError:
-        # The reader stopped reading (``| head``): not an error; silence the final flush.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+    except KeyboardInterrupt:  # check, conform and bench report Ctrl-C as a bound themselves
+        print("help-alliance: interrupted", file=sys.stderr)
+        return 130
     except OSError as e:
-        print(f"help-alliance: error: {e.filename or ''}: {e.strerror}", file=sys.stderr)
+        where = e.filename or "the standard output"
+        print(f"help-alliance: error: {where}: {e.strerror or e}", file=sys.stderr)
         return 2
+    finally:
+        sys.stdout = stdout

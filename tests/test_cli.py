@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -76,3 +78,63 @@ def test_an_incomplete_mission_exits_1() -> None:
     done = cli("simulate", "--ticks", "5", "--quiet")
     assert done.returncode == 1
     assert "mission not complete after 5 ticks" in done.stdout
+
+
+TWO = str(STANDARD[0].parent / "two-robots-one-heavy.yaml")
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("check", TWO, "--max-seconds", "inf"), "at most 1e+09, found inf"),
+        (("check", TWO, "--max-seconds", "nan"), "found nan"),
+        (("conform", TWO, "x.jsonl", "--max-seconds", "1e400"), "found 1e400"),
+        (("bench", "--rung-seconds", "1e20"), "at most 1e+09, found 1e20"),
+        (("check", TWO, TWO), "scenario two-robots-one-heavy again"),
+        (("simulate", TWO, "--out", TWO), "--out"),
+    ],
+)
+def test_bad_bounds_and_clashing_files_exit_2(args: tuple[str, ...], needle: str) -> None:
+    """README, "Command line": a bound must be finite (spec/checking.md section 1), and no
+    output may overwrite an input or another output (spec/simulation.md section 1)."""
+    done = cli(*args)
+    assert done.returncode == 2, done.stdout
+    assert needle in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_an_unwritable_out_is_refused_before_exploring(tmp_path: Path) -> None:
+    """spec/checking.md section 5: --out is tried first, so no verdict is lost to it."""
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    done = cli("check", TWO, "--mutant", "no-help", "--out", str(blocker / "sub"), "--json")
+    assert done.returncode == 2
+    assert f"--out {blocker / 'sub'}: cannot write there" in done.stderr
+    assert done.stdout == ""
+
+
+def test_a_reader_that_stops_early_loses_no_file_and_no_exit_code(tmp_path: Path) -> None:
+    """README, exit codes: ``check ... | head -1`` still writes every counterexample and
+    exits 1 for the violation, though its reader went away after one line."""
+    command = ["check", TWO, "--mutant", "no-help", "--out", str(tmp_path)]
+    run = subprocess.Popen(
+        [sys.executable, "-m", "model_check", *command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert run.stdout is not None
+    assert run.stderr is not None
+    run.stdout.readline()
+    run.stdout.close()  # the reader goes
+    assert run.wait() == 1
+    assert "Traceback" not in run.stderr.read().decode()
+    assert len(list(tmp_path.glob("*.itf.json"))) == 3
+
+
+def test_a_simulated_trace_replays_without_naming_its_scenario(tmp_path: Path) -> None:
+    """spec/simulation.md section 1: the trace names its scenario file."""
+    out = tmp_path / "t.itf.json"
+    assert cli("simulate", TWO, "--quiet", "--out", str(out)).returncode == 0
+    done = cli("replay", str(out), "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert "confirmed" in done.stdout
