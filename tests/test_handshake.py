@@ -119,3 +119,18 @@ def test_a_helper_whose_requester_falls_silent_releases_after_tau() -> None:
         state, _ = tick(state)
         released.append(state.robots[1].behaviour == IDLE)
     assert released == [False] * 7 + [True]  # req_age reaches tau = 8 in the 8th tick
+
+
+def test_a_start_names_the_partner_only_of_a_request_still_live() -> None:
+    """spec/model.md section 3b (``start``) and 2.3, normalisation: a bystander that hears
+    ``start`` records the helper as the requester's partner only while it still holds that
+    request (``req_age < R``); a forgotten request stays forgotten, ``req_partner = none``."""
+    pair = 0 * SC.n + 0  # r0's request for b0
+    live = initial(SC)
+    r2 = live.robots[2]._replace(req_age=(0,) * len(live.robots[2].req_age))
+    live = live._replace(robots=(*live.robots[:2], r2))
+    start = Message(START, 0, 0, 1)
+    heard, _ = tick(live, (2, start))
+    assert heard.robots[2].req_partner[pair] == 1
+    forgotten, _ = tick(initial(SC), (2, start))  # every request at its cap R: none held
+    assert forgotten.robots[2].req_partner[pair] == NONE
