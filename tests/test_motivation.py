@@ -226,3 +226,21 @@ def test_tie_break_rotates_boxes_by_robot_index() -> None:
     for i, r in enumerate(state.robots):
         assert r.m[i] == 6
         assert sum(r.m) == 6
+
+
+def test_help_request_boosts_for_exactly_help_interval_ticks() -> None:
+    """Section 3.5 (D17): a request heard in tick t gives HR = help_value in ticks
+    t .. t + help_interval - 1 and 0 from t + help_interval on (HR needs req_age <
+    help_interval). r1 hears r0's request once; help_interval = 3, tau = 8, so sensory
+    feedback stays 1 throughout and only the boost ends: m = (m + 2) x 2 while it lasts, then
+    m + 2 (theta = 1000 keeps the slot from activating)."""
+    sc = make(strengths=(2, 2, 2), params=Params(theta=1000, help_interval=3))
+    slot = help_slot(sc, 0, 0)
+    state, f = hear(sc, initial(sc), 1, Message(REQUEST, 0, 0, HEAVY, NONE))
+    seen = [f[slot]]
+    for _ in range(3):  # ticks t+1 .. t+3: nothing more is heard
+        state, f = hear(sc, state, 1)
+        seen.append(f[slot])
+    assert [x.help_request for x in seen] == [1, 1, 1, 0]
+    assert [x.sensory_feedback for x in seen] == [1, 1, 1, 1]
+    assert [x.motivation for x in seen] == [4, 12, 28, 30]
