@@ -4,11 +4,12 @@ reader of untrusted logs (section 5)."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import jsonschema
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import event_logs
@@ -229,14 +230,29 @@ def test_bad_logs_name_the_line_and_what_was_expected(data: bytes, needle: str) 
 
 @settings(max_examples=200, deadline=None)
 @given(st.binary(max_size=400))
+@example(text(HEADER, {"kind": "end", "tick": 0}))  # so the branch of a valid log runs too
 def test_the_reader_never_crashes_on_bytes(data: bytes) -> None:
-    """Section 5: any bytes at all are a log or a LogError, never another exception."""
-    message = "fuzz.jsonl"
+    """Section 5: any bytes at all are a log or a LogError, never another exception. A
+    LogError names the file and the line (only an empty log has no line to name); bytes that
+    parse are a whole log: the header first, for this scenario, and the end line last."""
+    log, message = None, ""
     try:
-        parse_log(data, TWO, "fuzz.jsonl")
+        log = parse_log(data, TWO, "fuzz.jsonl")
     except LogError as e:
         message = str(e)
-    assert message.startswith("fuzz.jsonl")
+    if log is None:  # refused: the message says where
+        where = re.match(r"fuzz\.jsonl(?::(\d+))?: \S", message)
+        assert where is not None, message
+        if where[1] is None:
+            assert data == b"", message
+        else:
+            assert 1 <= int(where[1]) <= data.count(b"\n") + 1, message
+        return
+    assert (log.source, log.scenario) == ("fuzz.jsonl", TWO.name)
+    assert data.endswith(b"\n")
+    assert log.end_line == data.count(b"\n")
+    assert [line.tick for line in log.lines] == sorted(line.tick for line in log.lines)
+    assert all(line.tick <= log.end for line in log.lines)
 
 
 JSON = st.recursive(

@@ -7,6 +7,7 @@ Each test names the rule of spec/ it checks. Runs are drawn with the simulator's
 from __future__ import annotations
 
 import itertools
+import json
 import random
 
 from hypothesis import given, settings
@@ -28,10 +29,11 @@ from reference.model import (
     options,
     slot_task,
     step,
+    successors,
 )
 from reference.scenario import Scenario
 from reference.simulate import draw
-from reference.trace import state_from_itf, state_to_itf
+from reference.trace import choice_from_itf, state_from_itf, trace_to_itf
 
 RUNS = settings(max_examples=60, deadline=None)
 
@@ -127,10 +129,27 @@ def test_messages_are_delivered_only_within_their_delay_bound(
 @given(scenarios(), st.randoms(use_true_random=False))
 def test_same_choices_give_the_same_trace(sc: Scenario, rng: random.Random) -> None:
     """spec/model.md section 1: step is a pure function; an ITF state reads back to the very
-    state it was written from (spec/trace-format.md)."""
-    for before, choice, after, _ in walk(sc, rng):
-        assert step(sc, before, choice) == after
-        assert state_from_itf(sc, state_to_itf(sc, after, 0)) == after
+    state it was written from (spec/trace-format.md).
+
+    Purity is checked against history: the run is written as an ITF trace, taken through
+    JSON text, read back, and replayed from its initial state once the whole walk is over, so
+    a step that kept anything from the ticks it ran before (a cache, a counter) would reach
+    other states. The explorer's path, ``successors`` with its memo shared across choices,
+    must reach the same next state as the simulator's single ``step``."""
+    run = list(walk(sc, rng))
+    states = [initial(sc), *(after for _, _, after, _ in run)]
+    steps = [choice for _, choice, _, _ in run]
+    itf = json.loads(json.dumps(trace_to_itf(sc, states, steps, "test")))["states"]
+    read = [state_from_itf(sc, x) for x in itf]
+    assert read == states
+    assert [choice_from_itf(x["#meta"]["choice"]) for x in itf[1:]] == steps
+    state = read[0]
+    for k, choice in enumerate(steps):
+        state = step(sc, state, choice)
+        assert state == read[k + 1], f"tick {k + 1}"
+    for before, choice, after, _ in run[:8]:  # successors lists every choice: keep it small
+        if len(before.channel) <= 5:
+            assert dict(successors(sc, before))[choice] == after
 
 
 def _pushers(sc: Scenario, state: State, box: int) -> list[int]:

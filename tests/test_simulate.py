@@ -6,7 +6,12 @@ through the handshake in order, and a partially faulty robot must be helped, not
 
 from __future__ import annotations
 
+import itertools
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -22,6 +27,7 @@ from reference.model import (
     REQUEST,
     START,
     initial,
+    iter_choices,
     slot_task,
 )
 from reference.scenario import Scenario, load_scenario
@@ -121,13 +127,36 @@ def test_a_partially_faulty_robot_is_helped_not_replaced() -> None:
             assert not any(run_[-1].state.remaining)
 
 
-def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario) -> None:
-    """spec/simulation.md section 2: the RNG is the only source of choice."""
+def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario, tmp_path: Path) -> None:
+    """spec/simulation.md section 2: the RNG is the only source of choice, so the same seed
+    gives a byte-identical trace: here, the file ``simulate --out`` writes in a fresh
+    interpreter with another hash seed (set iteration order must not leak into a run) is the
+    one this process builds. And the seed does choose: a scenario whose run ever has two
+    choices in a state gets another trace from some other seed."""
 
     def text(seed: int) -> str:
         run_ = ticks(standard, seed)
         states = [initial(standard), *(t.state for t in run_)]
-        return json.dumps(trace_to_itf(standard, states, [t.choice for t in run_], "test"))
+        trace = trace_to_itf(
+            standard, states, [t.choice for t in run_], f"help-alliance simulate, seed {seed}"
+        )
+        return json.dumps(trace, indent=1) + "\n"  # as write_json writes it
 
-    assert text(3) == text(3)
-    assert text(3) != text(4) or standard.channel.delay_max == 0
+    out = tmp_path / "seed3.itf.json"
+    args = ["simulate", standard.source, "--seed", "3", "--quiet", "--out", str(out)]
+    done = subprocess.run(
+        [sys.executable, "-m", "model_check", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        env={**os.environ, "PYTHONHASHSEED": "12345"},
+    )
+    assert done.returncode in (0, 1), done.stderr  # complete or not, the trace is written
+    assert out.read_text() == text(3)
+    # two-robots-urgent-help has one choice per state, so every seed gives the same run; the
+    # others, lossy or not (searches and faults are drawn too), must differ for some seed.
+    states = [initial(standard), *(t.state for t in ticks(standard, 3))]
+    forks = any(len(list(itertools.islice(iter_choices(standard, s), 2))) > 1 for s in states)
+    seed3 = json.loads(text(3))["states"]
+    differ = any(json.loads(text(seed))["states"] != seed3 for seed in range(4, 14))
+    assert differ == forks
