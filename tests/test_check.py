@@ -290,6 +290,10 @@ def test_checked_in_counterexamples_regenerate_identically(
 
 
 def test_traces_holds_no_stale_counterexample() -> None:
+    """spec/checking.md section 5: each violation is written as
+    <scenario>.<property>[.<mutant>].itf.json; traces/ holds exactly the files of the
+    violations the matrix expects of the checked-in runs, none left from a property or
+    mutant that no longer fails."""
     expected = set()
     for scenario, mutant in CHECKED_IN:
         sc = dataclasses.replace(load_scenario(SCENARIOS / f"{scenario}.yaml"), mutant=mutant)
@@ -332,7 +336,8 @@ def test_bad_check_and_replay_arguments_exit_2(args: tuple[str, ...], needle: st
 
 
 def test_replay_names_the_first_divergence(tmp_path: Path) -> None:
-    """A counterexample edited by one field no longer replays: exit 1, the step and field."""
+    """spec/checking.md section 5 (replay): a counterexample edited by one field no longer
+    replays: exit 1, naming the step and the field."""
     kept = sorted(TRACES.glob("*.itf.json"))[0]
     trace = json.loads(kept.read_text())
     box = next(iter(trace["states"][2]["boxes"]))

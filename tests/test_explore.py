@@ -152,7 +152,8 @@ def test_a_long_queue_is_compressed() -> None:
 
 
 def test_ids_follow_bfs_depth() -> None:
-    """Ids grow with depth; depth(u) is the length of the shortest path to u."""
+    """spec/checking.md section 1: breadth-first, so ids grow with depth and depth(u) is the
+    length of the shortest path to u (shortest counterexamples)."""
     graph = explore(make())
     assert graph.complete
     for u in range(graph.states):

@@ -40,7 +40,8 @@ def graph(edges: dict[int, list[int]], terminal: frozenset[int] = frozenset()) -
 
 
 def test_cycles_are_found_and_a_dag_has_none() -> None:
-    """0 -> 1 -> 2 -> 1, 2 -> 3, 3 -> 3: nodes 1, 2 and the self-loop 3 are on cycles."""
+    """spec/checking.md section 3.1 (Tarjan marks the states on cycles): 0 -> 1 -> 2 -> 1,
+    2 -> 3, 3 -> 3: nodes 1, 2 and the self-loop 3 are on cycles."""
     g = graph({0: [1], 1: [2], 2: [1, 3], 3: [3]})
     assert list(cyclic_nodes(g, array("b", [0] * 4))) == [0, 1, 1, 1]
     dag = graph({0: [1, 2], 1: [2], 2: []}, terminal=frozenset({2}))
@@ -48,8 +49,9 @@ def test_cycles_are_found_and_a_dag_has_none() -> None:
 
 
 def test_eventually_fails_on_a_cycle_outside_the_goal() -> None:
-    """Goal = node 3; the run 0 -> 1 -> 2 -> 1 ... avoids it forever: the stem [0] reaches
-    node 1, the first node on a cycle, and the cycle 1 -> 2 -> 1 closes the lasso."""
+    """spec/checking.md section 3.1 (a run that enters a cycle outside Q): goal = node 3; the
+    run 0 -> 1 -> 2 -> 1 ... avoids it forever: the stem [0] reaches node 1, the first node
+    on a cycle, and the cycle 1 -> 2 -> 1 closes the lasso."""
     g = graph({0: [1], 1: [2], 2: [1, 3], 3: [3]})
     label = array("b", [0, 0, 0, -1])
     lasso = find_lasso(g, label, [0])
@@ -60,7 +62,8 @@ def test_eventually_fails_on_a_cycle_outside_the_goal() -> None:
 
 
 def test_eventually_fails_on_a_terminal_state_outside_the_goal() -> None:
-    """Goal = node 2; node 1 is terminal: the run 0 -> 1 ends without the goal."""
+    """spec/checking.md section 3.1 (a run that ends in a terminal state outside Q): goal =
+    node 2; node 1 is terminal: the run 0 -> 1 ends without the goal."""
     g = graph({0: [1, 2], 1: [], 2: []}, terminal=frozenset({1, 2}))
     lasso = find_lasso(g, array("b", [0, 0, -1]), [0])
     assert lasso is not None
@@ -68,13 +71,17 @@ def test_eventually_fails_on_a_terminal_state_outside_the_goal() -> None:
 
 
 def test_eventually_holds_when_every_run_reaches_the_goal() -> None:
+    """spec/checking.md section 3.1 (eventually Q is leads-to from the initial state): goal =
+    node 2, reached by 0 -> 2 and 0 -> 1 -> 2; the only cycle, 2 -> 2, is inside the goal, so
+    the subgraph outside Q has no cycle and no terminal state: no lasso."""
     g = graph({0: [1, 2], 1: [2], 2: [2]})
     assert find_lasso(g, array("b", [0, 0, -1]), [0]) is None
 
 
 def test_leads_to_starts_where_the_trigger_holds() -> None:
-    """The cycle 1 <-> 3 avoids the goal, but only node 2 triggers, and from 2 every run
-    reaches the goal 4: leads-to holds. With node 1 triggering, it fails."""
+    """spec/checking.md section 3.1 (P ~> Q fails only from a P-state): the cycle 1 <-> 3
+    avoids the goal, but only node 2 triggers, and from 2 every run reaches the goal 4:
+    leads-to holds. With node 1 triggering, it fails."""
     g = graph({0: [1, 2], 1: [3], 2: [4], 3: [1], 4: [4]})
     label = array("b", [0, 0, 0, 0, -1])
     assert find_lasso(g, label, [2]) is None
