@@ -30,8 +30,12 @@ from reference.model import (
     NONE,
     P_H_JOINT,
     P_H_READY,
+    P_H_SEARCH,
+    P_IDLE,
     P_JOINT,
+    P_PAIRED,
     P_PUSH,
+    P_SEARCH,
     P_TRY,
     P_WAIT,
     PREPARED,
@@ -39,6 +43,7 @@ from reference.model import (
     Choice,
     Message,
     State,
+    blank_robot,
     help_slot,
     slot_task,
 )
@@ -147,9 +152,21 @@ def one_active_behaviour(sc: Scenario, s: State) -> bool:
         at_theta = {k for k, m in enumerate(r.m) if m >= theta}
         if at_theta != (set() if r.behaviour == IDLE else {r.behaviour}):
             return False
-        if not s.alive[i] and r.behaviour != IDLE:
+        if (r.phase == P_IDLE) != (r.behaviour == IDLE):
+            return False
+        if r.behaviour != IDLE:
+            k = slot_task(sc, r.behaviour)[1]
+            if r.phase not in (_PUSH_PHASES if k == NONE else _HELP_PHASES) or k == i:
+                return False
+        if (r.partner != NONE) != (r.phase in (P_PAIRED, P_JOINT)):
+            return False
+        if not s.alive[i] and r != blank_robot(sc, i):
             return False
     return True
+
+
+_PUSH_PHASES = (P_SEARCH, P_PUSH, P_WAIT, P_PAIRED, P_JOINT)  # try never outlasts its tick
+_HELP_PHASES = (P_H_SEARCH, P_H_READY, P_H_JOINT)
 
 
 def motivation_bounded(sc: Scenario, s: State) -> bool:

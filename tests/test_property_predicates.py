@@ -17,7 +17,11 @@ from reference.model import (
     ACCEPT,
     IDLE,
     NONE,
+    P_H_SEARCH,
+    P_IDLE,
     P_JOINT,
+    P_PAIRED,
+    P_WAIT,
     Choice,
     State,
     help_slot,
@@ -121,6 +125,39 @@ def test_a_crashed_robot_with_a_behaviour_is_rejected() -> None:
     broken = s2._replace(robots=tuple(robots))
     assert prop(sc, broken._replace(alive=(1,) * sc.n))  # alive, the same record is fine
     assert not prop(sc, broken)
+
+
+def test_each_line_of_one_active_behaviour_bites() -> None:
+    """spec/properties.md section 3.1 (`one-active-behaviour`), the lines on phase, partner
+    and crash: a state breaking exactly one of them is rejected. The state is a requester
+    in `paired` with its helper in `help-search` (two-robots-one-heavy)."""
+    sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
+    prop = BY_NAME["one-active-behaviour"].state
+    assert prop is not None
+
+    def paired(sc: Scenario, s: State, c: Choice, s2: State) -> bool:
+        return any(r.phase == P_PAIRED for r in s2.robots)
+
+    _, _, s2 = first(sc, paired)
+    assert prop(sc, s2)
+    req = next(i for i, r in enumerate(s2.robots) if r.phase == P_PAIRED)
+    helper = s2.robots[req].partner
+    own = s2.robots[req].behaviour
+    itself = help_slot(sc, own, req)
+    m = set_at(set_at(s2.robots[req].m, own, 0), itself, sc.robots[req].params.theta)
+    broken = [
+        edit_robot(s2, req, phase=P_IDLE),  # idle iff no behaviour
+        edit_robot(s2, req, phase=P_H_SEARCH),  # a push slot in a helper phase
+        edit_robot(s2, helper, phase=P_WAIT),  # a help slot in a requester phase
+        edit_robot(s2, req, partner=NONE),  # paired without a partner
+        edit_robot(s2, helper, partner=req),  # a partner outside paired and joint
+        edit_robot(s2, req, behaviour=itself, phase=P_H_SEARCH, partner=NONE, m=m),  # k = i
+    ]
+    for state in broken:
+        assert not prop(sc, state)
+    crashed = initial(sc)._replace(alive=(0, 1))
+    assert prop(sc, crashed)  # a blank record
+    assert not prop(sc, edit_robot(crashed, 0, elapsed=1))  # crashed, not blank
 
 
 def test_an_acceptance_of_a_request_not_heard_is_rejected() -> None:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from model_check.counterexample import portable
 from reference.model import (
     ACCEPT,
     DONE,
@@ -140,6 +141,7 @@ def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario, tmp_path
         trace = trace_to_itf(
             standard, states, [t.choice for t in run_], f"help-alliance simulate, seed {seed}"
         )
+        trace["#meta"]["scenario-file"] = portable(standard.source)  # as simulate names it
         return json.dumps(trace, indent=1) + "\n"  # as write_json writes it
 
     out = tmp_path / "seed3.itf.json"
