@@ -24,6 +24,7 @@ from model_check.counterexample import (
     confirm,
     load_trace,
     print_path,
+    read_run,
     trace_path,
     write_counterexample,
 )
@@ -34,7 +35,7 @@ from reference.events import LogError, log_lines, observe, read_log
 from reference.model import MUTANTS, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import run, timeline
-from reference.trace import choice_from_itf, state_from_itf, trace_to_itf, write_json, write_text
+from reference.trace import trace_to_itf, write_json, write_text
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
@@ -304,9 +305,8 @@ def _replay(args: argparse.Namespace) -> int:
     problems = confirm(scenario, trace, args.trace)
     states = trace["states"]
     if not args.quiet and not problems:
-        model_states = [state_from_itf(scenario, r) for r in states]
-        steps = [choice_from_itf(r["#meta"]["choice"]) for r in states[1:]]
-        print("\n".join(print_path(scenario, model_states, steps)))
+        run = read_run(scenario, trace, args.trace)
+        print("\n".join(print_path(scenario, run.states, run.steps)))
     if problems:
         print(f"{args.trace}: diverges: {problems[0]}")
         return 1

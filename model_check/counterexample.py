@@ -16,12 +16,14 @@ from typing import Any
 
 from model_check.explore import replay
 from model_check.liveness import Lasso
+from reference.events import Invalid, strict_json
 from reference.model import MUTANTS, Choice, Message, State, choices, initial, step
-from reference.scenario import Scenario, ScenarioError, load_scenario
+from reference.scenario import Scenario, ScenarioError, _found, load_scenario, read_input
 from reference.simulate import Tick, timeline
 from reference.trace import (
     choice_from_itf,
     choice_to_itf,
+    expect_field,
     state_from_itf,
     state_to_itf,
     trace_to_itf,
@@ -95,70 +97,157 @@ def print_path(scenario: Scenario, states: list[State], steps: list[Choice]) -> 
 def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str, Any]]:
     """Read a trace and the scenario (and mutant) it names, or ``scenario_file``."""
     trace = read_trace(path)
-    raw_meta = trace.get("#meta")
-    meta: dict[str, Any] = raw_meta if isinstance(raw_meta, dict) else {}
-    source = scenario_file or meta.get("scenario-file")
-    if not isinstance(source, str):
-        raise TraceError(f"{path}: #meta names no scenario-file: give --scenario")
+    try:
+        source = scenario_file or _meta_text(trace, "scenario-file")
+        if source is None:
+            raise Invalid(
+                "#meta.scenario-file: expected the scenario of the trace (or give --scenario),"
+                " found nothing: the field is missing"
+            )
+        mutant = _meta_text(trace, "mutant") or ""
+        if mutant not in MUTANTS and mutant:
+            raise Invalid(f"#meta.mutant: expected a known mutant, found {_found(mutant)}")
+    except Invalid as e:
+        raise TraceError(f"{path}: {e}") from None
     try:
         scenario = load_scenario(source if scenario_file else locate(source))
     except ScenarioError as e:
         raise TraceError(f"{path}: its scenario does not load: {e}") from None
-    mutant = meta.get("mutant", "")
-    if mutant and mutant not in MUTANTS:
-        raise TraceError(f"{path}: #meta.mutant: expected a known mutant, found {mutant!r}")
-    return dataclasses.replace(scenario, mutant=mutant or ""), trace
+    return dataclasses.replace(scenario, mutant=mutant), trace
+
+
+MAX_TRACE_BYTES = 256 * 2**20
+"""A trace is read whole; a larger file is refused before it fills the memory."""
 
 
 def read_trace(path: str) -> dict[str, Any]:
-    """Read an ITF trace file: a JSON object with a list of states."""
+    """Read an ITF trace file: a JSON object with a list of states (spec/trace-format.md 4)."""
+    data = _read_at_most(path, MAX_TRACE_BYTES)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as e:
-        raise TraceError(f"{path}: cannot read the trace: {e.strerror}") from None
-    except UnicodeDecodeError:
-        raise TraceError(f"{path}: expected UTF-8 JSON, found binary data") from None
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise TraceError(
+            f"{path}: expected UTF-8 JSON, found the byte 0x{data[e.start]:02x}"
+            f" (offset {e.start}), which is not UTF-8"
+        ) from None
     try:
-        trace = json.loads(text)
+        trace = strict_json(text)
+        if not isinstance(trace, dict):
+            raise Invalid(f"(top level): expected an ITF trace (a mapping), found {_found(trace)}")
+        if not isinstance(trace.get("states"), list):
+            found = (
+                _found(trace["states"]) if "states" in trace else "nothing: the field is missing"
+            )
+            raise Invalid(f"states: expected a list of states, found {found}")
+        _meta(trace)
     except json.JSONDecodeError as e:
-        raise TraceError(f"{path}:{e.lineno}: expected JSON: {e.msg}") from None
-    if not isinstance(trace, dict) or not isinstance(trace.get("states"), list):
-        raise TraceError(f"{path}: expected an ITF trace (an object with states), found none")
+        raise TraceError(f"{path}:{e.lineno}: expected JSON: {e.msg} (column {e.colno})") from None
+    except Invalid as e:
+        raise TraceError(f"{path}: {e}") from None
     return trace
+
+
+def _read_at_most(path: str, limit: int) -> bytes:
+    # To become read_input(path, "the trace", TraceError, limit) once read_input takes a limit.
+    try:
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
+    except OSError:
+        read_input(path, "the trace", TraceError)  # raises, with the message of every input
+        raise
+    if len(data) > limit:
+        raise TraceError(f"{path}: cannot read the trace: it is larger than {limit >> 20} MiB")
+    return data
+
+
+def _meta(value: dict[str, Any], where: str = "#meta") -> dict[str, Any]:
+    """The ``#meta`` of the trace or of a state: optional, a mapping of anything."""
+    meta = value.get("#meta", {})
+    if not isinstance(meta, dict):
+        raise Invalid(f"{where}: expected a mapping, found {_found(meta)}")
+    return meta
+
+
+def _meta_text(trace: dict[str, Any], key: str) -> str | None:
+    meta = _meta(trace)
+    if key not in meta:
+        return None
+    value = meta[key]
+    if not isinstance(value, str) or "\0" in value:
+        raise Invalid(f"#meta.{key}: expected a string with no NUL byte, found {_found(value)}")
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """The states and choices of a trace, as the model's values."""
+
+    states: list[State]
+    steps: list[Choice]
+    loop: int | None = None
+    back: Choice | None = None
+    """The choice that leads from the last state back to ``states[loop]``."""
+
+
+def read_run(scenario: Scenario, trace: dict[str, Any], path: str) -> Run:
+    """The run recorded in ``trace`` (from :func:`read_trace`), or a ``TraceError`` naming the
+    first value that is not one of ``scenario``'s (spec/trace-format.md section 4)."""
+    try:
+        return _run(scenario, trace)
+    except Invalid as e:
+        raise TraceError(f"{path}: {e}") from None
+
+
+def _run(scenario: Scenario, trace: dict[str, Any]) -> Run:
+    named = _meta_text(trace, "scenario")
+    if named is not None and named != scenario.name:
+        raise Invalid(
+            f"#meta.scenario: the trace is of {named!r}, "
+            f"but the scenario given is {scenario.name!r}"
+        )
+    records = trace["states"]
+    if not records:
+        raise Invalid("states: expected the initial state at least, found an empty list")
+    run = Run([], [])
+    for t, record in enumerate(records):
+        where = f"states[{t}]"
+        run.states.append(state_from_itf(scenario, record, where))
+        if record["tick"] != t:
+            raise Invalid(
+                f"{where}.tick: expected {t}, the index of the state, found {record['tick']}"
+            )
+        meta = _meta(record, f"{where}.#meta")
+        if t:
+            choice = expect_field(meta, "choice", f"{where}.#meta")
+            run.steps.append(choice_from_itf(choice, f"{where}.#meta.choice"))
+    if "loop" not in trace:
+        return run
+    loop = trace["loop"]
+    if not isinstance(loop, int) or isinstance(loop, bool) or not 0 <= loop < len(records):
+        last = len(records) - 1
+        raise Invalid(f"loop: expected a state index between 0 and {last}, found {_found(loop)}")
+    back = choice_from_itf(expect_field(_meta(trace), "loop-choice", "#meta"), "#meta.loop-choice")
+    return dataclasses.replace(run, loop=loop, back=back)
 
 
 def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:
     """Replay ``trace`` through the model; the problems found (empty: every step confirmed)."""
-    records = trace["states"]
-    try:
-        states = [state_from_itf(scenario, r) for r in records]
-        steps = [choice_from_itf(r["#meta"]["choice"]) for r in records[1:]]
-    except (KeyError, TypeError, ValueError, IndexError) as e:
-        raise TraceError(f"{path}: a state does not fit the scenario: {e!r}") from None
-    if not states:
-        raise TraceError(f"{path}: the trace has no state")
+    run = read_run(scenario, trace, path)
+    states, records = run.states, trace["states"]
     if states[0] != initial(scenario):
         return ["state 0 is not the initial state of the scenario"]
-    for t, choice in enumerate(steps, 1):
+    for t, choice in enumerate(run.steps, 1):
         if choice not in choices(scenario, states[t - 1]):
             return [f"step {t}: the environment has no such choice in state {t - 1}: {choice}"]
         reached = step(scenario, states[t - 1], choice)
         if reached != states[t]:
             differ = _differences(state_to_itf(scenario, reached, t), records[t])
             return [f"step {t}: the model reaches another state {t}: {differ}"]
-    loop = trace.get("loop")
-    if loop is not None:
-        meta = trace.get("#meta", {})
-        try:
-            back = choice_from_itf(meta["loop-choice"])
-        except (KeyError, TypeError, ValueError) as e:
-            raise TraceError(f"{path}: a lasso needs #meta.loop-choice: {e!r}") from None
-        if not (isinstance(loop, int) and 0 <= loop < len(states)):
-            raise TraceError(f"{path}: loop: expected a state index, found {loop!r}")
-        if back not in choices(scenario, states[-1]):
-            return [f"loop: the environment has no such choice in the last state: {back}"]
-        if step(scenario, states[-1], back) != states[loop]:
-            return [f"loop: the last state does not lead back to state {loop}"]
+    if run.loop is not None and run.back is not None:
+        if run.back not in choices(scenario, states[-1]):
+            return [f"loop: the environment has no such choice in the last state: {run.back}"]
+        if step(scenario, states[-1], run.back) != states[run.loop]:
+            return [f"loop: the last state does not lead back to state {run.loop}"]
     return []
 
 

@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from model_check.counterexample import TraceError, confirm, read_trace
+from model_check.counterexample import confirm, read_trace
 from model_check.explore import Bounds, rss_mib
 from reference.events import (
     COMPLETABLE,
@@ -762,13 +762,6 @@ def conform_trace(scenario: Scenario, path: str) -> Verdict:
     """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2)."""
     started = time.monotonic()
     trace = read_trace(path)
-    meta = trace.get("#meta")
-    named = meta.get("scenario") if isinstance(meta, dict) else None
-    if named is not None and named != scenario.name:
-        raise TraceError(
-            f"{path}: #meta.scenario: the trace is of {named!r}, "
-            f"but the scenario given is {scenario.name!r}"
-        )
     problems = confirm(scenario, trace, path)
     ticks = len(trace["states"]) - 1
     elapsed = time.monotonic() - started

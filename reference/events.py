@@ -246,7 +246,7 @@ _FIELDS: dict[str, dict[str, str]] = {
 
 
 class Invalid(Exception):
-    """A problem in one line; the caller adds where the line is."""
+    """A problem in one line of a log or one value of a trace; the caller adds the file."""
 
 
 def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -260,6 +260,18 @@ def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 def _no_constant(name: str) -> Any:
     raise Invalid(f"{name} is not a number this format allows")
+
+
+def strict_json(text: str) -> Any:
+    """``text`` as JSON that a log line or a trace may be: :class:`Invalid` for a key twice in
+    one object, NaN or Infinity, or a number too long or nesting too deep to parse (which would
+    otherwise escape as ValueError or RecursionError); ``json.JSONDecodeError`` if not JSON."""
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
+    except json.JSONDecodeError:
+        raise
+    except (ValueError, RecursionError):
+        raise Invalid("not JSON this format allows (a number too long or too deep)") from None
 
 
 def _show(value: object) -> str:
@@ -463,15 +475,9 @@ def _split(data: bytes, source: str) -> Iterator[tuple[int, dict[str, Any]]]:
             if not text.strip():
                 raise Invalid("an empty line: every line is one JSON object")
             try:
-                obj = json.loads(
-                    text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant
-                )
+                obj = strict_json(text)
             except json.JSONDecodeError as e:
                 raise Invalid(f"not JSON: {e.msg} at column {e.colno}") from None
-            except (ValueError, RecursionError):
-                raise Invalid(
-                    "not JSON this format allows (a number too long or too deep)"
-                ) from None
             if not isinstance(obj, dict):
                 raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
             if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:

@@ -11,10 +11,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from reference.events import Invalid
 from reference.model import (
     MESSAGE_KINDS,
     PHASES,
@@ -23,15 +26,21 @@ from reference.model import (
     Message,
     RobotState,
     State,
+    initial,
     slot_name,
 )
-from reference.scenario import Scenario
+from reference.scenario import Scenario, _found
 
 FORMAT = "ITF"
 FORMAT_DESCRIPTION = "https://apalache-mc.org/docs/adr/015adr-trace.html"
 VARS = ["tick", "robots", "boxes", "channel", "losses_left", "fired", "clock"]
 
 _ROBOT_FIELDS = RobotState._fields
+_LABELS = ("doing", "phase_name")
+"""Robot fields derived for a reader: allowed in a trace, never read back."""
+_RECORD_FIELDS = ("alive", "strength", *_ROBOT_FIELDS)
+_COPY_FIELDS = ("receiver", "kind", "sender", "box", "a", "b", "age")
+_INTEGER = {"type": "integer"}
 
 
 def state_to_itf(scenario: Scenario, state: State, tick: int) -> dict[str, Any]:
@@ -71,50 +80,115 @@ def state_to_itf(scenario: Scenario, state: State, tick: int) -> dict[str, Any]:
     }
 
 
-def state_from_itf(scenario: Scenario, value: dict[str, Any]) -> State:
-    """The inverse of :func:`state_to_itf` (raises KeyError/TypeError/ValueError if malformed)."""
+def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> State:
+    """The inverse of :func:`state_to_itf`. A value that is not a state of ``scenario`` raises
+    :class:`Invalid` naming the field below ``where`` (spec/trace-format.md section 4)."""
+    rec = expect_record(value, where, VARS, "a state (a mapping of its variables)", ("#meta",))
+    _integer(rec["tick"], f"{where}.tick")
+    shape = initial(scenario)  # the lengths of the lists a state of this scenario has
+    names = [r.name for r in scenario.robots]
+    records = expect_record(rec["robots"], f"{where}.robots", names, "a mapping of robots")
     robots, alive, strength = [], [], []
-    for r in scenario.robots:
-        rec = value["robots"][r.name]
-        alive.append(int(bool(rec["alive"])))
-        strength.append(int(rec["strength"]))
+    for i, name in enumerate(names):
+        at = f"{where}.robots.{name}"
+        robot = expect_record(records[name], at, _RECORD_FIELDS, "a robot record", _LABELS)
+        if not isinstance(robot["alive"], bool):
+            raise Invalid(f"{at}.alive: expected true or false, found {_found(robot['alive'])}")
+        alive.append(int(robot["alive"]))
+        strength.append(_integer(robot["strength"], f"{at}.strength"))
         fields: dict[str, Any] = {}
-        for name in _ROBOT_FIELDS:
-            v = rec[name]
-            fields[name] = tuple(int(x) for x in v) if isinstance(v, list) else int(v)
+        for field in _ROBOT_FIELDS:
+            model = getattr(shape.robots[i], field)
+            fields[field] = (
+                _integers(robot[field], f"{at}.{field}", len(model))
+                if isinstance(model, tuple)
+                else _integer(robot[field], f"{at}.{field}")
+            )
         robots.append(RobotState(**fields))
-    channel = tuple(
-        Copy(
-            int(c["receiver"]),
-            Message(
-                MESSAGE_KINDS.index(c["kind"]),
-                int(c["sender"]),
-                int(c["box"]),
-                int(c["a"]),
-                int(c["b"]),
-            ),
-            int(c["age"]),
-        )
-        for c in value["channel"]
-    )
+    boxes = [b.name for b in scenario.boxes]
+    records = expect_record(rec["boxes"], f"{where}.boxes", boxes, "a mapping of boxes")
+    remaining = []
+    for name in boxes:
+        at = f"{where}.boxes.{name}"
+        box = expect_record(records[name], at, ("remaining",), "a box record")
+        remaining.append(_integer(box["remaining"], f"{at}.remaining"))
+    if not isinstance(rec["channel"], list):
+        raise Invalid(f"{where}.channel: expected a list of copies, found {_found(rec['channel'])}")
     return State(
         robots=tuple(robots),
-        remaining=tuple(int(value["boxes"][b.name]["remaining"]) for b in scenario.boxes),
+        remaining=tuple(remaining),
         strength=tuple(strength),
         alive=tuple(alive),
-        fired=tuple(int(x) for x in value["fired"]),
-        channel=channel,
-        losses_left=int(value["losses_left"]),
-        clock=int(value["clock"]),
+        fired=_integers(rec["fired"], f"{where}.fired", len(scenario.faults)),
+        channel=tuple(_copy(c, f"{where}.channel[{k}]") for k, c in enumerate(rec["channel"])),
+        losses_left=_integer(rec["losses_left"], f"{where}.losses_left"),
+        clock=_integer(rec["clock"], f"{where}.clock"),
     )
+
+
+def _copy(value: object, where: str) -> Copy:
+    rec = expect_record(value, where, _COPY_FIELDS, "a copy in the channel (a mapping)")
+    kind = rec["kind"]
+    if not isinstance(kind, str) or kind not in MESSAGE_KINDS:
+        kinds = ", ".join(MESSAGE_KINDS)
+        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {_found(kind)}")
+    n = {name: _integer(rec[name], f"{where}.{name}") for name in _COPY_FIELDS if name != "kind"}
+    msg = Message(MESSAGE_KINDS.index(kind), n["sender"], n["box"], n["a"], n["b"])
+    return Copy(n["receiver"], msg, n["age"])
 
 
 def choice_to_itf(choice: Choice) -> dict[str, list[int]]:
     return {name: list(getattr(choice, name)) for name in Choice._fields}
 
 
-def choice_from_itf(value: dict[str, list[int]]) -> Choice:
-    return Choice(*(tuple(int(x) for x in value[name]) for name in Choice._fields))
+def choice_from_itf(value: object, where: str = "choice") -> Choice:
+    """The inverse of :func:`choice_to_itf`; :class:`Invalid` below ``where`` if malformed."""
+    what = f"a choice (a mapping of {', '.join(Choice._fields)})"
+    rec = expect_record(value, where, Choice._fields, what)
+    return Choice(*(_integers(rec[name], f"{where}.{name}") for name in Choice._fields))
+
+
+def expect_record(
+    value: object, where: str, fields: Sequence[str], what: str, extra: Sequence[str] = ()
+) -> dict[str, Any]:
+    """``value`` as a mapping with every one of ``fields``, and nothing else but ``extra``; a
+    field of neither is refused, not skipped, so a misspelt field is never read as missing."""
+    if not isinstance(value, dict):
+        raise Invalid(f"{where}: expected {what}, found {_found(value)}")
+    for key in value:
+        if key not in fields and key not in extra:
+            known = ", ".join(fields)
+            raise Invalid(
+                f"{_path(where, key)}: expected only the fields {known}, found an unknown field"
+            )
+    for key in fields:
+        expect_field(value, key, where)
+    return value
+
+
+def expect_field(record: dict[str, Any], key: str, where: str) -> Any:
+    """``record[key]``, or :class:`Invalid` saying that the field is missing."""
+    if key not in record:
+        raise Invalid(f"{where}.{key}: expected this field, found nothing: the field is missing")
+    return record[key]
+
+
+def _path(where: str, key: str) -> str:
+    return f"{where}.{key}" if re.fullmatch(r"#?[A-Za-z0-9_-]+", key) else f"{where}[{key!r}]"
+
+
+def _integer(value: object, where: str) -> int:
+    # Plain JSON integers only (section 3): int(x) would read 2.7 as 2, "2" as 2, true as 1.
+    if isinstance(value, int) and not isinstance(value, bool):
+        return value
+    raise Invalid(f"{where}: expected an integer, found {_found(value, _INTEGER)}")
+
+
+def _integers(value: object, where: str, length: int | None = None) -> tuple[int, ...]:
+    if not isinstance(value, list) or (length is not None and len(value) != length):
+        what = "a list of integers" if length is None else f"a list of {length} integers"
+        raise Invalid(f"{where}: expected {what}, found {_found(value)}")
+    return tuple(_integer(x, f"{where}[{i}]") for i, x in enumerate(value))
 
 
 def trace_to_itf(

@@ -13,15 +13,29 @@ The ``-lossy`` scenarios take seconds to a minute each per run; the model is che
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import json
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
+from model_check import counterexample
 from model_check.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, check
-from model_check.cli import CHECKED, SCENARIOS
-from model_check.counterexample import confirm, load_trace, trace_path, write_counterexample
+from model_check.cli import CHECKED, SCENARIOS, main
+from model_check.counterexample import (
+    TraceError,
+    confirm,
+    load_trace,
+    read_trace,
+    trace_path,
+    write_counterexample,
+)
 from model_check.explore import Bounds
 from model_check.properties import CATALOGUE
 from reference.model import MUTANTS
@@ -350,3 +364,254 @@ def test_listings() -> None:
     assert all(p.name in props for p in CATALOGUE)
     mutants = cli("check", "--list-mutants").stdout
     assert all(m in mutants for m in MUTANTS)
+
+
+# --- reading a trace (spec/trace-format.md section 4) ----------------------------------------
+SHORT = TRACES / "two-robots-two-heavy.one-active-behaviour.no-inhibition.itf.json"
+LASSO = TRACES / "two-robots-one-heavy-crash.no-deadlock.no-give-up.itf.json"
+"""Real counterexamples to break: the shortest with messages in flight; the shortest lasso."""
+NOT_READ = {"doing", "phase_name", "index", "step", "vars", "format", "format-description"}
+NOT_READ |= {"source", "property", "choice-indices"}
+Keys = tuple[str | int, ...]
+
+
+def _main(*args: str) -> tuple[int, str]:
+    """``help-alliance ARGS`` in this process, faster than ``cli``: the exit code, stderr."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(list(args))
+    return code, err.getvalue()
+
+
+def _scenario_of(trace: Path) -> str:
+    return str(ROOT / json.loads(trace.read_text())["#meta"]["scenario-file"])
+
+
+def _nodes(value: Any, path: str, at: Keys) -> Iterator[tuple[str, Keys]]:
+    """Every value a reader reads, with its path as messages write it and its keys."""
+    if path:
+        yield path, at
+    if isinstance(value, dict):
+        for key, v in value.items():
+            if key not in NOT_READ:
+                yield from _nodes(v, f"{path}.{key}" if path else key, (*at, key))
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            yield from _nodes(v, f"{path}[{i}]", (*at, i))
+
+
+def _kind(value: object) -> str:
+    return type(value).__name__  # bool apart from int, as a reader tells them apart
+
+
+JSON_VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.text(max_size=5),
+    st.lists(st.integers(), max_size=3),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_a_value_of_the_wrong_type_is_refused_by_its_path(
+    tmp_path_factory: pytest.TempPathFactory, data: st.DataObject
+) -> None:
+    """spec/trace-format.md sections 3 and 4: any one value of a real trace replaced by one of
+    another JSON type is refused, exit 2, in one line naming the value's path; replay and
+    conform read a trace alike (conform reads neither scenario-file nor mutant)."""
+    source = data.draw(st.sampled_from([SHORT, LASSO]))
+    command = "replay" if source == SHORT else data.draw(st.sampled_from(["replay", "conform"]))
+    doc = json.loads(source.read_text())
+    skip = {"#meta.scenario-file", "#meta.mutant"} if command == "conform" else set()
+    nodes = [n for n in _nodes(doc, "", ()) if n[0] not in skip]
+    path, at = data.draw(st.sampled_from(nodes))
+    holder = doc
+    for key in at[:-1]:
+        holder = holder[key]
+    holder[at[-1]] = data.draw(JSON_VALUES.filter(lambda v: _kind(v) != _kind(holder[at[-1]])))
+    trace = tmp_path_factory.mktemp("wrong") / "t.itf.json"
+    trace.write_text(json.dumps(doc))
+    if command == "replay":
+        code, err = _main("replay", str(trace), "--quiet")
+    else:
+        code, err = _main("conform", _scenario_of(source), str(trace))
+    assert code == 2
+    assert err.count("\n") == 1
+    assert err.startswith(f"help-alliance: error: {trace}: {path}: "), err
+
+
+def _edit(edit: Any) -> str:
+    doc = json.loads(SHORT.read_text())
+    edit(doc)
+    return json.dumps(doc)
+
+
+def _set(*at: str | int, to: Any) -> Any:
+    def edit(doc: Any) -> None:
+        for key in at[:-1]:
+            doc = doc[key]
+        doc[at[-1]] = to
+
+    return edit
+
+
+RAW = SHORT.read_text()
+R1 = ("states", 2, "robots", "r1")
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            RAW.replace('"strength": 2', '"strength": 1e999', 1),
+            "states[0].robots.r0.strength: expected an integer, found infinity",
+        ),
+        (
+            RAW.replace('"found": []', '"found": [1e999]', 1),
+            "states[1].#meta.choice.found[0]: expected an integer, found infinity",
+        ),
+        (
+            _edit(_set(*R1, "strength", to="2")),
+            "states[2].robots.r1.strength: expected an integer, found the string '2'",
+        ),
+        (_edit(_set(*R1, "strength", to=2.7)), "strength: expected an integer, found 2.7"),
+        (
+            _edit(_set(*R1, "strength", to=2.0)),
+            "found 2.0 (a number with a decimal point; write 2)",
+        ),
+        (
+            _edit(_set(*R1, "strength", to={"#bigint": "2"})),
+            "strength: expected an integer, found a mapping",
+        ),
+        (
+            _edit(_set(*R1, "elapsed", to=True)),
+            "states[2].robots.r1.elapsed: expected an integer, "
+            "found the boolean true (a boolean is not a number)",
+        ),
+        (
+            _edit(_set(*R1, "alive", to="false")),
+            "states[2].robots.r1.alive: expected true or false, found the string 'false'",
+        ),
+        (
+            _edit(_set(*R1, "m", to=[0])),
+            "states[2].robots.r1.m: expected a list of 6 integers, found a list of 1 item",
+        ),
+        (
+            _edit(_set("states", 0, "robots", "r9", to={})),
+            "states[0].robots.r9: expected only the fields r0, r1, found an unknown field",
+        ),
+        (
+            _edit(_set(*R1, "speed", to=1)),
+            "states[2].robots.r1.speed: expected only the fields alive, strength, behaviour,",
+        ),
+        (
+            _edit(lambda d: d["states"][2].pop("boxes")),
+            "states[2].boxes: expected this field, found nothing: the field is missing",
+        ),
+        (
+            _edit(lambda d: d["states"][3]["#meta"].pop("choice")),
+            "states[3].#meta.choice: expected this field, found nothing",
+        ),
+        (
+            _edit(_set("states", 3, "channel", 0, "kind", to="hello")),
+            "states[3].channel[0].kind: "
+            "expected a message kind (ready, declare, request, accept, prepared, start, done), "
+            "found the string 'hello'",
+        ),
+        (
+            _edit(_set("states", 2, "tick", to=3)),
+            "states[2].tick: expected 2, the index of the state, found 3",
+        ),
+        (
+            _edit(_set("#meta", "mutant", to=[1])),
+            "#meta.mutant: expected a string with no NUL byte, found a list of 1 item",
+        ),
+        (
+            _edit(_set("#meta", "mutant", to="nope")),
+            "#meta.mutant: expected a known mutant, found the string 'nope'",
+        ),
+        (
+            _edit(_set("#meta", "scenario-file", to="spec/\0.yaml")),
+            "#meta.scenario-file: "
+            "expected a string with no NUL byte, found the string 'spec/\\x00.yaml'",
+        ),
+        (
+            _edit(_set("#meta", "scenario", to="two-robots-one-heavy")),
+            "#meta.scenario: the trace "
+            "is of 'two-robots-one-heavy', but the scenario given is 'two-robots-two-heavy'",
+        ),
+        (
+            _edit(_set("loop", to=True)),
+            "loop: expected a state index between 0 and 3, found the boolean true",
+        ),
+        (_edit(_set("loop", to=0)), "#meta.loop-choice: expected this field, found nothing"),
+        (_edit(_set("states", to=[])), "states: expected the initial state at least"),
+        (
+            RAW.replace('"strength": 2', '"strength": 2, "strength": 2', 1),
+            "field 'strength' appears twice",
+        ),
+        (RAW.replace('"strength": 2', '"strength": NaN', 1), "NaN is not a number this format"),
+        (RAW.replace('"strength": 2', '"strength": ' + "9" * 5000, 1), "a number too long"),
+        (
+            '{"states": [' + "[" * 100_000,
+            "not JSON this format allows (a number too long or too deep)",
+        ),
+        ("[]", "(top level): expected an ITF trace (a mapping), found an empty list"),
+        ("{}", "states: expected a list of states, found nothing"),
+        ('{"states": [}', ":1: expected JSON: Expecting value (column 13)"),
+    ],
+)
+def test_a_bad_trace_is_refused_in_one_line(text: str, message: str, tmp_path: Path) -> None:
+    """spec/trace-format.md section 4: the examples, where the message is the point."""
+    (tmp_path / "t.itf.json").write_text(text)
+    code, err = _main("replay", str(tmp_path / "t.itf.json"), "--quiet")
+    assert code == 2
+    assert err.count("\n") == 1
+    assert err.startswith(f"help-alliance: error: {tmp_path / 't.itf.json'}")
+    assert message in err, err
+
+
+def test_a_bad_trace_stops_replay_and_conform_without_a_traceback(tmp_path: Path) -> None:
+    """spec/trace-format.md section 4: exit 2, one line, as a user runs the command."""
+    bad = tmp_path / "bad.itf.json"
+    bad.write_text(RAW.replace('"strength": 2', '"strength": 1e999', 1))
+    sc = str(SCENARIOS / "two-robots-two-heavy.yaml")
+    for args in (("replay", str(bad)), ("conform", sc, str(bad))):
+        done = cli(*args)
+        assert done.returncode == 2
+        assert done.stderr == (
+            f"help-alliance: error: {bad}: states[0].robots.r0.strength: "
+            "expected an integer, found infinity\n"
+        )
+
+
+def test_a_trace_of_another_scenario_names_the_field(tmp_path: Path) -> None:
+    """spec/trace-format.md section 4: without #meta.scenario, the first value that does not fit."""
+    doc = json.loads(SHORT.read_text())
+    del doc["#meta"]["scenario"]
+    (tmp_path / "t.itf.json").write_text(json.dumps(doc))
+    code, err = _main("conform", _scenario_of(LASSO), str(tmp_path / "t.itf.json"))
+    assert code == 2
+    assert err == (
+        f"help-alliance: error: {tmp_path / 't.itf.json'}: states[0].robots.r0.m: "
+        "expected a list of 3 integers, found a list of 6 items\n"
+    )
+
+
+def test_a_trace_larger_than_the_limit_is_refused_unread(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """spec/trace-format.md section 4: a file is read up to the limit and no further, so an
+    endless one (/dev/zero) is refused as well."""
+    monkeypatch.setattr(counterexample, "MAX_TRACE_BYTES", 2**20)
+    big = tmp_path / "big.itf.json"
+    big.write_text(" " * 2**20 + RAW)
+    for path in (str(big), "/dev/zero"):
+        with pytest.raises(TraceError, match="cannot read the trace: it is larger than 1 MiB"):
+            read_trace(path)
+    big.write_text(" " * (2**20 - len(RAW)) + RAW)
+    assert read_trace(str(big))["states"]
