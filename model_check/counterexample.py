@@ -43,7 +43,11 @@ def portable(scenario_file: str) -> str:
 
 def locate(scenario_file: str) -> str:
     """A scenario file named in a trace: as given, else relative to the repository."""
-    if Path(scenario_file).exists() or Path(scenario_file).is_absolute():
+    try:
+        given = Path(scenario_file).exists() or Path(scenario_file).is_absolute()
+    except OSError:  # a name the system cannot look up (too long): reading it says why
+        given = True
+    if given:
         return scenario_file
     return str(ROOT / scenario_file)
 

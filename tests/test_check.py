@@ -540,6 +540,10 @@ R1 = ("states", 2, "robots", "r1")
             "expected a string with no NUL byte, found the string 'spec/\\x00.yaml'",
         ),
         (
+            _edit(_set("#meta", "scenario-file", to="x" * 5000)),
+            "its scenario does not load: " + "x" * 5000 + ": cannot read the scenario:",
+        ),
+        (
             _edit(_set("#meta", "scenario", to="two-robots-one-heavy")),
             "#meta.scenario: the trace "
             "is of 'two-robots-one-heavy', but the scenario given is 'two-robots-two-heavy'",
