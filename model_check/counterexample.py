@@ -18,7 +18,7 @@ from model_check.explore import replay
 from model_check.liveness import Lasso
 from reference.events import Invalid, strict_json
 from reference.model import MUTANTS, Choice, Message, State, choices, initial, step
-from reference.scenario import Scenario, ScenarioError, _found, load_scenario, read_input
+from reference.scenario import Scenario, ScenarioError, describe, load_scenario, read_input
 from reference.simulate import Tick, timeline
 from reference.trace import (
     choice_from_itf,
@@ -110,7 +110,7 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
             )
         mutant = _meta_text(trace, "mutant") or ""
         if mutant not in MUTANTS and mutant:
-            raise Invalid(f"#meta.mutant: expected a known mutant, found {_found(mutant)}")
+            raise Invalid(f"#meta.mutant: expected a known mutant, found {describe(mutant)}")
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
     try:
@@ -126,7 +126,7 @@ MAX_TRACE_BYTES = 256 * 2**20
 
 def read_trace(path: str) -> dict[str, Any]:
     """Read an ITF trace file: a JSON object with a list of states (spec/trace-format.md 4)."""
-    data = _read_at_most(path, MAX_TRACE_BYTES)
+    data = read_input(path, "the trace", TraceError, MAX_TRACE_BYTES)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -137,10 +137,12 @@ def read_trace(path: str) -> dict[str, Any]:
     try:
         trace = strict_json(text)
         if not isinstance(trace, dict):
-            raise Invalid(f"(top level): expected an ITF trace (a mapping), found {_found(trace)}")
+            raise Invalid(
+                f"(top level): expected an ITF trace (a mapping), found {describe(trace)}"
+            )
         if not isinstance(trace.get("states"), list):
             found = (
-                _found(trace["states"]) if "states" in trace else "nothing: the field is missing"
+                describe(trace["states"]) if "states" in trace else "nothing: the field is missing"
             )
             raise Invalid(f"states: expected a list of states, found {found}")
         _meta(trace)
@@ -151,24 +153,11 @@ def read_trace(path: str) -> dict[str, Any]:
     return trace
 
 
-def _read_at_most(path: str, limit: int) -> bytes:
-    # To become read_input(path, "the trace", TraceError, limit) once read_input takes a limit.
-    try:
-        with open(path, "rb") as f:
-            data = f.read(limit + 1)
-    except OSError:
-        read_input(path, "the trace", TraceError)  # raises, with the message of every input
-        raise
-    if len(data) > limit:
-        raise TraceError(f"{path}: cannot read the trace: it is larger than {limit >> 20} MiB")
-    return data
-
-
 def _meta(value: dict[str, Any], where: str = "#meta") -> dict[str, Any]:
     """The ``#meta`` of the trace or of a state: optional, a mapping of anything."""
     meta = value.get("#meta", {})
     if not isinstance(meta, dict):
-        raise Invalid(f"{where}: expected a mapping, found {_found(meta)}")
+        raise Invalid(f"{where}: expected a mapping, found {describe(meta)}")
     return meta
 
 
@@ -178,7 +167,7 @@ def _meta_text(trace: dict[str, Any], key: str) -> str | None:
         return None
     value = meta[key]
     if not isinstance(value, str) or "\0" in value:
-        raise Invalid(f"#meta.{key}: expected a string with no NUL byte, found {_found(value)}")
+        raise Invalid(f"#meta.{key}: expected a string with no NUL byte, found {describe(value)}")
     return value
 
 
@@ -229,7 +218,7 @@ def _run(scenario: Scenario, trace: dict[str, Any]) -> Run:
     loop = trace["loop"]
     if not isinstance(loop, int) or isinstance(loop, bool) or not 0 <= loop < len(records):
         last = len(records) - 1
-        raise Invalid(f"loop: expected a state index between 0 and {last}, found {_found(loop)}")
+        raise Invalid(f"loop: expected a state index between 0 and {last}, found {describe(loop)}")
     back = choice_from_itf(expect_field(_meta(trace), "loop-choice", "#meta"), "#meta.loop-choice")
     return dataclasses.replace(run, loop=loop, back=back)
 

@@ -239,7 +239,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(
             f"{source}:{lines.line(())}: expected a mapping at the top level (name, robots,"
-            f" boxes, ...), found {_found(data)}"
+            f" boxes, ...), found {describe(data)}"
         )
     _raise_first(source, _schema_problems(data, lines))
     scenario = _build(data, source)
@@ -587,7 +587,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
                 lines.line(path),
                 path,
                 f"expected an integer <= {MAX_INTEGER} (every integer of a scenario is),"
-                f" found {_found(instance, error.schema)}",
+                f" found {describe(instance, error.schema)}",
             )
         ]
     if kind == "additionalProperties":
@@ -613,7 +613,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
                 lines.line((*path, name)),
                 (*path, name),
                 f"expected no {name} field{_condition(schema_path)},"
-                f" found {_found(instance[name])}",
+                f" found {describe(instance[name])}",
             )
             for name in value["required"]
             if name in instance
@@ -649,7 +649,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
         _Problem.at(
             lines.line(path),
             path,
-            f"expected {_describe(error.schema)}, found {_found(instance, error.schema)}",
+            f"expected {_describe(error.schema)}, found {describe(instance, error.schema)}",
         )
     ]
 
@@ -729,7 +729,7 @@ def _plural(description: str) -> str:
     return description
 
 
-def _found(value: object, schema: Any = None) -> str:
+def describe(value: object, schema: Any = None) -> str:
     """``value`` in words, for the "found" half of a message."""
     expected = _resolve(schema).get("type") if isinstance(_resolve(schema), dict) else None
     if isinstance(value, bool):
@@ -980,7 +980,7 @@ def _semantic_problems(sc: Scenario, data: Mapping[str, Any], lines: _Lines) -> 
     if not 0.0 <= sc.simulation.loss_probability <= 1.0:  # only nan gets past the schema
         add(
             ("simulation", "loss_probability"),
-            f"expected a number between 0 and 1, found {_found(sc.simulation.loss_probability)}",
+            f"expected a number between 0 and 1, found {describe(sc.simulation.loss_probability)}",
         )
 
     # 3.8 faults name robots of the team, leave a partial robot weaker, crash a robot once.

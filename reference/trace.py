@@ -29,7 +29,7 @@ from reference.model import (
     initial,
     slot_name,
 )
-from reference.scenario import Scenario, _found
+from reference.scenario import Scenario, describe
 
 FORMAT = "ITF"
 FORMAT_DESCRIPTION = "https://apalache-mc.org/docs/adr/015adr-trace.html"
@@ -93,7 +93,7 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         at = f"{where}.robots.{name}"
         robot = expect_record(records[name], at, _RECORD_FIELDS, "a robot record", _LABELS)
         if not isinstance(robot["alive"], bool):
-            raise Invalid(f"{at}.alive: expected true or false, found {_found(robot['alive'])}")
+            raise Invalid(f"{at}.alive: expected true or false, found {describe(robot['alive'])}")
         alive.append(int(robot["alive"]))
         strength.append(_integer(robot["strength"], f"{at}.strength"))
         fields: dict[str, Any] = {}
@@ -113,7 +113,9 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         box = expect_record(records[name], at, ("remaining",), "a box record")
         remaining.append(_integer(box["remaining"], f"{at}.remaining"))
     if not isinstance(rec["channel"], list):
-        raise Invalid(f"{where}.channel: expected a list of copies, found {_found(rec['channel'])}")
+        raise Invalid(
+            f"{where}.channel: expected a list of copies, found {describe(rec['channel'])}"
+        )
     return State(
         robots=tuple(robots),
         remaining=tuple(remaining),
@@ -131,7 +133,7 @@ def _copy(value: object, where: str) -> Copy:
     kind = rec["kind"]
     if not isinstance(kind, str) or kind not in MESSAGE_KINDS:
         kinds = ", ".join(MESSAGE_KINDS)
-        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {_found(kind)}")
+        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {describe(kind)}")
     n = {name: _integer(rec[name], f"{where}.{name}") for name in _COPY_FIELDS if name != "kind"}
     msg = Message(MESSAGE_KINDS.index(kind), n["sender"], n["box"], n["a"], n["b"])
     return Copy(n["receiver"], msg, n["age"])
@@ -154,7 +156,7 @@ def expect_record(
     """``value`` as a mapping with every one of ``fields``, and nothing else but ``extra``; a
     field of neither is refused, not skipped, so a misspelt field is never read as missing."""
     if not isinstance(value, dict):
-        raise Invalid(f"{where}: expected {what}, found {_found(value)}")
+        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
     for key in value:
         if key not in fields and key not in extra:
             known = ", ".join(fields)
@@ -181,13 +183,13 @@ def _integer(value: object, where: str) -> int:
     # Plain JSON integers only (section 3): int(x) would read 2.7 as 2, "2" as 2, true as 1.
     if isinstance(value, int) and not isinstance(value, bool):
         return value
-    raise Invalid(f"{where}: expected an integer, found {_found(value, _INTEGER)}")
+    raise Invalid(f"{where}: expected an integer, found {describe(value, _INTEGER)}")
 
 
 def _integers(value: object, where: str, length: int | None = None) -> tuple[int, ...]:
     if not isinstance(value, list) or (length is not None and len(value) != length):
         what = "a list of integers" if length is None else f"a list of {length} integers"
-        raise Invalid(f"{where}: expected {what}, found {_found(value)}")
+        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
     return tuple(_integer(x, f"{where}[{i}]") for i, x in enumerate(value))
 
 

@@ -620,7 +620,7 @@ def test_a_trace_larger_than_the_limit_is_refused_unread(
     big = tmp_path / "big.itf.json"
     big.write_text(" " * 2**20 + RAW)
     for path in (str(big), "/dev/zero"):
-        with pytest.raises(TraceError, match="cannot read the trace: it is larger than 1 MiB"):
+        with pytest.raises(TraceError, match="trace: expected at most 1 MiB, found more"):
             read_trace(path)
     big.write_text(" " * (2**20 - len(RAW)) + RAW)
     assert read_trace(str(big))["states"]
