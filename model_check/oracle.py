@@ -16,9 +16,11 @@ the :class:`Verdict`.
 from __future__ import annotations
 
 import time
+from bisect import bisect_left, bisect_right
 from collections import Counter
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Set
 from dataclasses import dataclass
+from itertools import groupby
 from typing import Any
 
 from model_check.counterexample import TraceError, confirm, read_trace
@@ -180,6 +182,19 @@ class _Candidate:
     failure: _Failure | None
 
 
+@dataclass(frozen=True)
+class _Block:
+    """Ticks ``first..last`` filed together: one tick with its lines, or a silent stretch (no
+    lines, the same complete kinds throughout), so a long empty stretch costs one record.
+    ``after_block`` is where a missing event of these ticks is placed (see ``_Failure``)."""
+
+    first: int
+    last: int
+    lines: list[Line]
+    after_block: float
+    complete: frozenset[str]
+
+
 class BoundHit(Exception):
     """The oracle hit one of its bounds; the verdict is unknown."""
 
@@ -206,7 +221,8 @@ class Oracle:
     ) -> None:
         self.scenario = scenario
         self.complete = frozenset(complete)
-        self.gaps = tuple(gaps)
+        self.gaps = tuple(sorted(gaps))
+        self._gap_ends = [b for _, b in self.gaps]
         self.bounds = bounds
         self.wide = wide
         self._reader = Reader(scenario)
@@ -214,7 +230,8 @@ class Oracle:
         self.frontier: dict[State, Node] = {start: Node(start, 0)}
         self.tick = 0  # the last tick judged eagerly
         self.deferred = False  # the frontier grew wider than ``wide``
-        self._ticks: dict[int, tuple[list[Line], float]] = {}  # closed ticks not yet judged
+        self._blocks: list[_Block] = []  # the ticks filed, in order
+        self._firsts: list[int] = []  # their first ticks, to find a tick's block
         self._filed = 0  # the last tick whose lines are all in, judged or not
         self._open: list[Line] = []  # lines of the tick still being fed
         self._next_line = 1
@@ -278,24 +295,63 @@ class Oracle:
 
     def _close(self, upto: int, next_line: int) -> None:
         """Every tick up to ``upto`` is fed whole: file its lines, judge them unless deferred."""
-        for t in range(self._filed + 1, upto + 1):
-            lines = [ln for ln in self._open if ln.tick == t]
-            after_block = lines[-1].number + 0.5 if lines else next_line - 0.5
-            self._ticks[t] = (lines, after_block)
-        self._filed = max(self._filed, upto)
-        self._open = [ln for ln in self._open if ln.tick > upto]
-        while not self.deferred and self.tick + 1 in self._ticks:
-            t = self.tick + 1
-            frontier = self._step_frontier(t)
-            if frontier is None:
-                self.deferred = True
-                break
-            del self._ticks[t]
-            self.frontier, self.tick = frontier, t
-            self.widest = max(self.widest, len(frontier))
+        for tick, group in groupby(self._open, key=lambda ln: ln.tick):
+            lines = list(group)
+            self._file(self._filed + 1, tick - 1, [], lines[0].number - 0.5)
+            self._file(tick, tick, lines, lines[-1].number + 0.5)
+        self._file(self._filed + 1, upto, [], next_line - 0.5)
+        self._open = []
+        while not self.deferred and self.tick < self._filed:
+            block = self._block(self.tick + 1)
+            if block.lines:
+                self._advance()
+            else:
+                self._cross(block)
 
-    def is_complete(self, kind: str, tick: int) -> bool:
-        return kind in self.complete and not any(a <= tick <= b for a, b in self.gaps)
+    def _file(self, first: int, last: int, lines: list[Line], after_block: float) -> None:
+        """File ticks ``first..last`` as blocks, split where a gap begins or ends."""
+        t = first
+        while t <= last:
+            g = bisect_left(self._gap_ends, t)  # the first gap not over before t
+            if g < len(self.gaps) and self.gaps[g][0] <= t:
+                upto, complete = min(last, self.gaps[g][1]), frozenset[str]()
+            else:
+                until = self.gaps[g][0] - 1 if g < len(self.gaps) else last
+                upto, complete = min(last, until), self.complete
+            self._blocks.append(_Block(t, upto, lines, after_block, complete))
+            self._firsts.append(t)
+            t = upto + 1
+        self._filed = max(self._filed, last)
+
+    def _block(self, t: int) -> _Block:
+        return self._blocks[bisect_right(self._firsts, t) - 1]
+
+    def _advance(self) -> bool:
+        """Judge the next tick breadth first; False once the frontier is too wide for that."""
+        t = self.tick + 1
+        frontier = self._step_frontier(t)
+        if frontier is None:
+            self.deferred = True
+            return False
+        self.frontier, self.tick = frontier, t
+        self.widest = max(self.widest, len(frontier))
+        return True
+
+    def _cross(self, block: _Block) -> None:
+        """Breadth first through a silent stretch, skipping its periodic part exactly: every
+        tick of it is judged by the same rule (no lines, the same complete kinds), so the
+        frontier of a tick, in its order, decides every later one; once a frontier repeats
+        that of ``period`` ticks before, the frontiers repeat with that period up to the end
+        of the stretch (spec/conformance.md section 2, "Silent stretches")."""
+        seen: dict[tuple[State, ...], int] = {tuple(self.frontier): self.tick}
+        while self.tick < block.last and self._advance():
+            period = self.tick - seen.setdefault(tuple(self.frontier), self.tick)
+            if period:
+                # The runs of the skipped ticks are not kept: an explanation walking back past
+                # the skip names "an acceptance" instead of whose.
+                self.tick += (block.last - self.tick) // period * period
+                self.frontier = {s: Node(s, self.tick) for s in self.frontier}
+                seen.clear()
 
     # --- the product ---------------------------------------------------------------------------
     def _step_frontier(self, t: int) -> dict[State, Node] | None:
@@ -313,28 +369,55 @@ class Oracle:
 
     def _search(self, end: int) -> None:
         """Depth first from the frontier through the deferred ticks, up to ``end``. Each
-        (tick, state) is entered once, so a divergence costs what breadth first would."""
+        (tick, state) is entered once, so a divergence costs what breadth first would. A run
+        that comes back to a state within a silent stretch can go round that loop again, so
+        the state is entered at the last tick of the stretch the loop reaches too, and tried
+        first (spec/conformance.md section 2, "Silent stretches")."""
         seen: dict[int, dict[State, Node]] = {self.tick: dict(self.frontier)}
         deepest = self.tick
-        stack: list[Iterator[_Candidate]] = []
-        for node in reversed(list(self.frontier.values())):
-            stack.append(self._steps(node, prefilter=True))
+        stack: list[tuple[Node, Iterator[_Candidate]]] = []
+        path: dict[State, int] = {}  # the states of the run on the stack, at their first tick
+
+        def enter(node: Node) -> bool:
+            """Enter a (tick, state) not entered before; True when it is the end."""
+            nonlocal deepest
+            at = seen.setdefault(node.tick, {})
+            if node.state in at:
+                return False
+            at[node.state] = node
+            self.widest = max(self.widest, len(at))
+            deepest = max(deepest, node.tick)
+            if node.tick == end:
+                self.frontier, self.tick = {node.state: node}, node.tick
+                return True
+            path.setdefault(node.state, node.tick)
+            stack.append((node, self._steps(node, prefilter=True)))
+            return False
+
+        for start in reversed(list(self.frontier.values())):
+            path[start.state] = start.tick
+            stack.append((start, self._steps(start, prefilter=True)))
             while stack:
-                cand = next(stack[-1], None)
+                node, steps = stack[-1]
+                cand = next(steps, None)
                 if cand is None:
                     stack.pop()
+                    if path.get(node.state) == node.tick:
+                        del path[node.state]
                     continue
-                t = cand.node.tick + 1
-                if cand.failure is not None or cand.after in seen.setdefault(t, {}):
+                if cand.failure is not None:
                     continue
-                child = Node(cand.after, t, cand.node, cand.choice)
-                seen[t][cand.after] = child
-                self.widest = max(self.widest, len(seen[t]))
-                deepest = max(deepest, t)
-                if t == end:
-                    self.frontier, self.tick = {child.state: child}, t
+                t = node.tick + 1
+                block = self._block(t)
+                if not block.lines and is_terminal(cand.after):
+                    t = block.last  # its one run stays put and shows nothing
+                since = path.get(cand.after)  # the loop's first tick, if it closes one
+                if enter(Node(cand.after, t, node, cand.choice)):
                     return
-                stack.append(self._steps(child, prefilter=True))
+                if since is not None and not block.lines and since >= block.first - 1:
+                    jump = t + (block.last - t) // (t - since) * (t - since)
+                    if jump > t and enter(Node(cand.after, jump)):
+                        return
         self.tick = deepest
         raise self._explain(deepest + 1, seen[deepest])
 
@@ -343,8 +426,8 @@ class Oracle:
         choice order (so the first best explanation is reproducible). A terminal state
         stays put and shows nothing (spec/conformance.md section 2)."""
         t = node.tick + 1
-        lines, after_block = self._ticks[t]
-        complete = {k for k in COMPLETABLE if self.is_complete(k, t)}
+        block = self._block(t)
+        lines, after_block, complete = block.lines, block.after_block, block.complete
         self._check_bounds(t)
         if is_terminal(node.state):
             failure = next(_mismatches([], node.state, lines, complete, after_block, True), None)
@@ -389,8 +472,8 @@ class Oracle:
         """No state of ``frontier`` (tick t - 1) steps into tick t as the log says: explain
         from every step, the ones the prefilter skips included, the one that got furthest."""
         tried = [c for node in frontier.values() for c in self._steps(node, prefilter=False)]
-        lines, after_block = self._ticks[t]
-        complete = {k for k in COMPLETABLE if self.is_complete(k, t)}
+        block = self._block(t)
+        lines, after_block, complete = block.lines, block.after_block, block.complete
 
         def rank(c: _Candidate) -> tuple[float, int]:
             # Furthest down the log first; of those, the step with the fewest disagreements.
@@ -435,7 +518,7 @@ def _deliverable(
 def _may_match(
     before: State,
     choice: Choice,
-    complete: set[str],
+    complete: Set[str],
     wanted_receive: Counter[tuple[int, Message | None]],
     wanted_found: set[int],
 ) -> bool:
@@ -462,7 +545,7 @@ def _mismatches(
     events: list[Event],
     after: State,
     lines: list[Line],
-    complete: set[str],
+    complete: Set[str],
     after_block: float,
     over: bool,
 ) -> Iterator[_Failure]:

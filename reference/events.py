@@ -400,7 +400,7 @@ class Reader:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
             raise Invalid(f"format: expected {FORMAT!r}, found {_show(obj['format'])}")
-        if obj["version"] != VERSION or isinstance(obj["version"], bool):
+        if _number(obj["version"], "version", 0) != VERSION:
             raise Invalid(f"version: expected {VERSION}, found {_show(obj['version'])}")
         if obj["scenario"] != self.scenario.name:
             raise Invalid(

@@ -92,6 +92,11 @@ def test_the_worked_example_of_the_spec_is_what_simulate_writes(tmp_path: Path) 
         (text({"kind": "end", "tick": 0}), ":1: expected the header line first"),
         (text({**HEADER, "format": "x"}, {"tick": 0, "kind": "end"}), ":1: format: expected"),
         (text({**HEADER, "version": 2}, {"tick": 0, "kind": "end"}), ":1: version: expected 1"),
+        (
+            text({**HEADER, "version": 1.0}, {"tick": 0, "kind": "end"}),
+            ":1: version: expected a whole number, found 1.0",
+        ),
+        (text({**HEADER, "version": True}, {"tick": 0, "kind": "end"}), ":1: version: expected"),
         (text({**HEADER, "scenario": "other"}), "but the scenario given is"),
         (text({**HEADER, "complete": ["motivation"]}), "motivation cannot be complete"),
         (text({**HEADER, "complete": ["bogus"]}), "complete: expected kinds among"),

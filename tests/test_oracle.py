@@ -125,6 +125,75 @@ def test_an_event_after_the_mission_is_a_divergence() -> None:
     assert judge(SCENARIOS["two-robots-one-heavy"], quiet).status == "conforms"
 
 
+# --- section 2, "Silent stretches" and "Bounds": long empty stretches ---------------------------
+LONG = 10**9  # the largest end tick spec/event-log.md allows
+
+
+def _silent(scenario: Scenario, complete: list[str], gaps: list[list[int]], *events: Any) -> Any:
+    header = {**_full_log(scenario, 1)[0], "complete": complete, "gaps": gaps}
+    return [header, *events, {"tick": LONG, "kind": "end"}]
+
+
+@pytest.mark.parametrize("wide", [4096, 1], ids=["breadth-first", "depth-first"])
+@pytest.mark.parametrize(
+    ("complete", "gaps"), [([], []), (list(COMPLETABLE), [[1, LONG]])], ids=["nothing", "a-gap"]
+)
+def test_a_huge_silent_stretch_conforms(wide: int, complete: list[str], gaps: Any) -> None:
+    """spec/conformance.md section 2, "Silent stretches": a run that ends its mission and idles
+    to tick 10^9 conforms, without a step per tick (a step bound far below 10^9 holds)."""
+    sc = SCENARIOS["two-robots-one-heavy"]
+    lines = _silent(sc, complete, gaps)
+    log = parse_log("".join(dumps(x) for x in lines).encode(), sc)
+    oracle = Oracle(sc, log.complete, log.gaps, Bounds(max_states=10**5), wide=wide)
+    verdict = oracle.finish(log.end, log.end_line)
+    assert (verdict.status, verdict.ticks) == ("conforms", LONG), verdict.report("log")
+
+
+def test_a_line_after_a_huge_silent_stretch_is_judged() -> None:
+    """spec/conformance.md section 2: the skip is exact, so a move logged after the mission
+    ended, a billion ticks in, is the divergence the model's terminal state gives."""
+    sc = SCENARIOS["two-robots-one-heavy"]
+    moved = {"tick": LONG - 1, "kind": "moved", "box": "b0", "remaining": 3}
+    verdict = judge(sc, _silent(sc, [], [], moved), Bounds(max_states=10**5))
+    assert verdict.status == "diverges"
+    assert (verdict.divergence.line, verdict.divergence.tick) == (2, LONG - 1)
+    assert "after the mission ended" in verdict.divergence.says
+
+
+def test_a_huge_stretch_past_the_search_ends_unknown_at_a_bound() -> None:
+    """spec/conformance.md section 2, "Bounds": depth first cannot prove this divergence
+    without entering every tick of the stretch, so the step bound ends it as unknown."""
+    sc = SCENARIOS["three-robots-one-heavy-lossy"]
+    moved = {"tick": LONG - 1, "kind": "moved", "box": "b0", "remaining": 3}
+    verdict = judge(sc, _silent(sc, [], [], moved), Bounds(max_states=20000))
+    assert verdict.status == "unknown"
+    assert verdict.exit_code == 2
+    assert verdict.bound is not None
+    assert verdict.bound.startswith("max-states: 20000")
+
+
+@pytest.mark.parametrize("name", ["two-robots-one-heavy-crash", "three-robots-one-heavy"])
+@pytest.mark.parametrize("complete", [[], ["fault", "moved"], ["activate"]])
+def test_the_silent_skip_gives_the_frontier_of_every_tick(name: str, complete: list[str]) -> None:
+    """spec/conformance.md section 2, "Silent stretches": after a skip the frontier is, in
+    order, the one stepping every tick gives, and a divergence is at the same tick."""
+    sc = SCENARIOS[name]
+    for end in (1, 9, 40, 97):
+        stepped = Oracle(sc, complete)
+        stepped._file(1, end, [], 1.5)
+        diverged = None
+        try:
+            while stepped.tick < end:
+                assert stepped._advance()
+        except Divergence as d:
+            diverged = d.tick
+        skipped = Oracle(sc, complete)
+        verdict = skipped.finish(end)
+        assert (verdict.divergence.tick if verdict.divergence else None) == diverged, end
+        if diverged is None:
+            assert list(skipped.frontier) == list(stepped.frontier), end
+
+
 # --- section 4: the API ----------------------------------------------------------------------
 def test_feed_raises_at_the_tick_that_has_no_run() -> None:
     """Oracle.feed judges a tick as soon as a later one begins and raises the divergence."""
@@ -345,6 +414,17 @@ def test_conform_exit_codes_json_and_itf(tmp_path: Path) -> None:
     assert cut.returncode == 2
     assert "cut.jsonl:" in cut.stderr
     assert "Traceback" not in cut.stderr
+
+
+def test_a_header_number_written_as_a_fraction_is_refused(tmp_path: Path) -> None:
+    """spec/event-log.md section 5: ``"version": 1.0`` is refused like tick 3.0, exit 2."""
+    two = SCENARIOS["two-robots-one-heavy"]
+    lines = [{**_full_log(two, 1)[0], "version": 1.0}, {"tick": 0, "kind": "end"}]
+    log = tmp_path / "fraction.jsonl"
+    log.write_text("".join(dumps(x) for x in lines))
+    done = cli("conform", str(SCENARIO_DIR / "two-robots-one-heavy.yaml"), str(log))
+    assert done.returncode == 2
+    assert "fraction.jsonl:1: version: expected a whole number, found 1.0" in done.stderr
 
 
 def test_simulate_log_is_a_conforming_log(tmp_path: Path) -> None:
