@@ -240,8 +240,11 @@ def write_text(path: str | os.PathLike[str], text: str) -> None:
     never replaced. An error names the target, not the temporary file."""
     target = Path(path)
     if target.exists() and not target.is_file():
-        with open(target, "w", encoding="utf-8") as f:
-            f.write(text)
+        try:
+            with open(target, "w", encoding="utf-8") as f:
+                f.write(text)
+        except OSError as e:  # the flush at close names no file
+            raise OSError(e.errno, e.strerror, str(target)) from None
         return
     try:
         fd, tmp = tempfile.mkstemp(dir=target.parent or Path("."), prefix=f".{target.name}.")

@@ -138,3 +138,13 @@ def test_a_simulated_trace_replays_without_naming_its_scenario(tmp_path: Path) -
     done = cli("replay", str(out), "--quiet")
     assert done.returncode == 0, done.stderr
     assert "confirmed" in done.stdout
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_failed_write_to_a_device_names_the_device() -> None:
+    """spec/simulation.md section 1: a target that is not a regular file is written into
+    (not replaced), and a write that fails there names that file."""
+    done = cli("simulate", TWO, "--quiet", "--out", "/dev/full")
+    assert done.returncode == 2
+    assert done.stderr == "help-alliance: error: /dev/full: No space left on device\n"
+    assert Path("/dev/full").is_char_device()
