@@ -231,6 +231,8 @@ def _check(args: argparse.Namespace) -> int:
         print(f"the standard set: {len(files)} scenarios; left out (millions of states, name")
         print(f"them to check them under bounds): {', '.join(left) or 'none'}")
     scenarios = [load_scenario(f) for f in files]  # every scenario loads before any runs
+    if args.mutant:
+        scenarios = [dataclasses.replace(s, mutant=args.mutant) for s in scenarios]
     named: dict[str, str] = {}
     for file, scenario in zip(files, scenarios, strict=True):
         if scenario.name in named:  # their counterexamples would overwrite each other
@@ -241,14 +243,20 @@ def _check(args: argparse.Namespace) -> int:
         named[scenario.name] = file
     out = Path(args.out)
     _writable_folder(out, "--out")  # now, not after an hour of exploring
+    for scenario in scenarios:
+        for p in props:
+            target = trace_path(out, scenario, p.name)
+            if target.is_dir():
+                raise UsageError(
+                    f"--out {out}: expected a file or nothing at {target}, where a counterexample"
+                    f" of {p.name} would go, found a folder"
+                )
     memory = args.max_memory or default_memory_mib()
     bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
     rows: list[dict[str, object]] = []
     statuses: list[str] = []
     for file, scenario in zip(files, scenarios, strict=True):
-        if args.mutant:
-            scenario = dataclasses.replace(scenario, mutant=args.mutant)
         graph, verdicts = check(scenario, props, bounds, watch)
         how = "exhaustive" if graph.complete else f"stopped: {graph.stopped}"
         if not args.json:

@@ -17,7 +17,17 @@ from typing import Any
 from model_check.explore import replay
 from model_check.liveness import Lasso
 from reference.events import Invalid, strict_json
-from reference.model import MUTANTS, Choice, Message, State, choices, initial, step
+from reference.model import (
+    MUTANTS,
+    Choice,
+    Message,
+    State,
+    choices,
+    initial,
+    is_terminal,
+    options,
+    step,
+)
 from reference.scenario import Scenario, ScenarioError, describe, load_scenario, read_input
 from reference.simulate import Tick, timeline
 from reference.trace import (
@@ -227,21 +237,80 @@ def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:
     """Replay ``trace`` through the model; the problems found (empty: every step confirmed)."""
     run = read_run(scenario, trace, path)
     states, records = run.states, trace["states"]
-    if states[0] != initial(scenario):
-        return ["state 0 is not the initial state of the scenario"]
+    start = initial(scenario)
+    if states[0] != start:
+        differ = _differences(state_to_itf(scenario, start, 0), records[0], "states[0]")
+        return [f"state 0 is not the initial state of the scenario: {differ}"]
     for t, choice in enumerate(run.steps, 1):
         if choice not in choices(scenario, states[t - 1]):
-            return [f"step {t}: the environment has no such choice in state {t - 1}: {choice}"]
+            why = no_such_choice(scenario, states[t - 1], choice, f"states[{t}].#meta.choice")
+            return [f"step {t}: the environment has no such choice in state {t - 1}: {why}"]
         reached = step(scenario, states[t - 1], choice)
         if reached != states[t]:
             differ = _differences(state_to_itf(scenario, reached, t), records[t])
             return [f"step {t}: the model reaches another state {t}: {differ}"]
     if run.loop is not None and run.back is not None:
         if run.back not in choices(scenario, states[-1]):
-            return [f"loop: the environment has no such choice in the last state: {run.back}"]
+            why = no_such_choice(scenario, states[-1], run.back, "#meta.loop-choice")
+            return [f"loop: the environment has no such choice in the last state: {why}"]
         if step(scenario, states[-1], run.back) != states[run.loop]:
             return [f"loop: the last state does not lead back to state {run.loop}"]
     return []
+
+
+def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str) -> str:
+    """Why ``choice``, at field path ``where``, is none of the choices of ``state``: the first
+    item it gets wrong against ``options`` (spec/model.md section 4). ``choices`` decides;
+    this only names the field."""
+    if is_terminal(state):
+        return f"{where}: expected no choice, found one: the mission is over in that state"
+    opts = options(scenario, state)
+    for name in Choice._fields:
+        picked = getattr(choice, name)
+        for k in range(1, len(picked)):
+            if picked[k] <= picked[k - 1]:
+                return (
+                    f"{where}.{name}[{k}]: expected indices in increasing order without"
+                    f" repeats, found {picked[k]} after {picked[k - 1]}"
+                )
+    faults = dict(opts.faults)
+    found = dict(opts.found)
+    copies = {idx: (can_hold, can_lose) for idx, can_hold, can_lose in opts.copies}
+    items = (
+        ("faults", faults, "a fault that may fire in this tick"),
+        ("found", found, "a robot whose search may end in this tick"),
+        ("deliver", copies, "a copy in flight that may be delivered in this tick"),
+        ("lose", copies, "a copy in flight that may be lost in this tick"),
+    )
+    for name, allowed, what in items:
+        for k, x in enumerate(getattr(choice, name)):
+            if x not in allowed:
+                return f"{where}.{name}[{k}]: expected {what} ({_listed(allowed)}), found {x}"
+    for name, forced in (("faults", faults), ("found", found)):
+        for x, must in forced.items():
+            if must and x not in getattr(choice, name):
+                return (
+                    f"{where}.{name}: expected {x} in it (it is forced in this tick), found it out"
+                )
+    for k, x in enumerate(choice.lose):
+        if x in choice.deliver:
+            return f"{where}.lose[{k}]: expected a copy not delivered too, found {x}, in deliver"
+    if len(choice.lose) > opts.losses_left:
+        return (
+            f"{where}.lose: expected at most {opts.losses_left} copies lost (what is left"
+            f" of the loss budget), found {len(choice.lose)}"
+        )
+    for x, (can_hold, _) in copies.items():
+        if not can_hold and x not in choice.deliver and x not in choice.lose:
+            return (
+                f"{where}: expected copy {x} delivered or lost (it is at its delay bound),"
+                " found it held"
+            )
+    return f"{where}: expected one of the {len(choices(scenario, state))} choices, found another"
+
+
+def _listed(allowed: dict[int, Any]) -> str:
+    return f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
 
 
 def _differences(model: Any, recorded: Any, where: str = "") -> str:

@@ -38,7 +38,8 @@ from model_check.counterexample import (
 )
 from model_check.explore import Bounds
 from model_check.properties import CATALOGUE
-from reference.model import MUTANTS
+from model_check.strategies import runs, scenarios
+from reference.model import MUTANTS, Choice, choices, initial
 from reference.scenario import load_scenario
 
 from .conftest import cli
@@ -624,3 +625,82 @@ def test_a_trace_larger_than_the_limit_is_refused_unread(
             read_trace(path)
     big.write_text(" " * (2**20 - len(RAW)) + RAW)
     assert read_trace(str(big))["states"]
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_an_impossible_choice_is_named_by_its_field(data: st.DataObject) -> None:
+    """spec/checking.md section 5 (replay) against spec/model.md section 4.1: every drawn
+    choice that ``choices`` does not list is explained by the first field that breaks an
+    item's options (never by the catch-all), and every listed one breaks none."""
+    scenario = data.draw(scenarios())
+    run = data.draw(runs(scenario, max_ticks=12))
+    state = run[-1][1] if run else initial(scenario)
+    listed = choices(scenario, state)
+    # A listed choice (or none) with one field edited once: an index added anywhere (out
+    # of range, out of order, repeated, in deliver and lose, one loss too many) or dropped
+    # (a forced item, a copy at its bound), so every way of missing the options comes up.
+    choice = data.draw(st.sampled_from(listed)) if listed else Choice()
+    name = data.draw(st.sampled_from(Choice._fields))
+    count = {"faults": len(scenario.faults), "found": scenario.n}.get(name, len(state.channel))
+    values = list(getattr(choice, name))
+    if values and data.draw(st.booleans()):
+        values.pop(data.draw(st.integers(0, len(values) - 1)))
+    else:
+        untouched = [x for x in range(count) if x not in [*values, *choice.deliver, *choice.lose]]
+        anything = [-1, *range(count), count]
+        added = data.draw(
+            st.sampled_from(untouched if untouched and data.draw(st.booleans()) else anything)
+        )
+        values.insert(data.draw(st.integers(0, len(values))), added)
+    choice = choice._replace(**{name: tuple(values)})
+    if choice in listed:
+        return
+    why = counterexample.no_such_choice(scenario, state, choice, "states[1].#meta.choice")
+    assert why.startswith("states[1].#meta.choice")
+    assert "found another" not in why
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            lambda t: t["states"][1]["#meta"]["choice"].update(found=[-5]),
+            "step 1: the environment has no such choice in state 0: states[1].#meta.choice"
+            ".found[0]: expected a robot whose search may end in this tick (there is none),"
+            " found -5",
+        ),
+        (
+            lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[1, 0]),
+            "states[4].#meta.choice.deliver[1]: expected indices in increasing order without"
+            " repeats, found 0 after 1",
+        ),
+        (
+            lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[0], lose=[1]),
+            "states[4].#meta.choice.lose: expected at most 0 copies lost (what is left of the"
+            " loss budget), found 1",
+        ),
+        (
+            lambda t: t["states"][4]["#meta"]["choice"].update(found=[1]),
+            "states[4].#meta.choice.found: expected 0 in it (it is forced in this tick), found"
+            " it out",
+        ),
+        (
+            lambda t: t["states"][0]["boxes"]["b0"].update(remaining=-1),
+            "state 0 is not the initial state of the scenario: states[0].boxes.b0.remaining is"
+            " -1 in the trace, 3 in the model",
+        ),
+    ],
+)
+def test_replay_names_the_field_of_an_impossible_start(
+    edit: Any, message: str, tmp_path: Path
+) -> None:
+    """spec/checking.md section 5 (replay): a choice the environment does not have, or a
+    first state that is not the initial one, diverges (exit 1) naming the field."""
+    trace = json.loads(LASSO.read_text())
+    edit(trace)
+    edited = tmp_path / "edited.itf.json"
+    edited.write_text(json.dumps(trace))
+    done = cli("replay", str(edited), "--quiet")
+    assert done.returncode == 1
+    assert message in done.stdout

@@ -113,6 +113,18 @@ def test_an_unwritable_out_is_refused_before_exploring(tmp_path: Path) -> None:
     assert done.stdout == ""
 
 
+def test_a_folder_where_a_counterexample_goes_is_refused_before_exploring(tmp_path: Path) -> None:
+    """spec/checking.md section 5: a counterexample file name taken by a folder is found
+    before the run, named with the flag and the property, not after the exploration."""
+    taken = tmp_path / "two-robots-one-heavy.mission-completes.no-help.itf.json"
+    taken.mkdir()
+    done = cli("check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--json")
+    assert done.returncode == 2
+    assert f"--out {tmp_path}: expected a file or nothing at {taken}" in done.stderr
+    assert "counterexample of mission-completes would go, found a folder" in done.stderr
+    assert done.stdout == ""
+
+
 def test_a_reader_that_stops_early_loses_no_file_and_no_exit_code(tmp_path: Path) -> None:
     """README, exit codes: ``check ... | head -1`` still writes every counterexample and
     exits 1 for the violation, though its reader went away after one line."""
