@@ -10,15 +10,17 @@ output path): one line on stderr, no traceback.
 from __future__ import annotations
 
 import argparse
+import collections
 import dataclasses
 import json
 import os
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TextIO
 
-from model_check import bench
+from model_check import bench, counterexample
 from model_check.arguments import positive, seconds, whole_number
 from model_check.check import HOLDS, UNKNOWN, VIOLATED, Verdict, check
 from model_check.counterexample import (
@@ -35,10 +37,10 @@ from model_check.explore import Bounds, Graph, default_memory_mib, rss_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from reference.events import LogError, log_lines, observe, read_log
-from reference.model import MUTANTS, initial
-from reference.scenario import Scenario, ScenarioError, load_scenario
+from reference.model import MUTANTS, Choice, State, initial
+from reference.scenario import Scenario, ScenarioError, load_scenario, size_text
 from reference.simulate import run, timeline
-from reference.trace import trace_to_itf, write_json, write_text
+from reference.trace import TooLarge, trace_text, trace_to_itf, write_text
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
@@ -157,40 +159,49 @@ def _simulate(args: argparse.Namespace) -> int:
     ticks = args.ticks or scenario.simulation.ticks
     final = initial(scenario)
     taken = 0
-    # Only what a file was asked for is kept, and the memory is watched: a run of a billion
-    # ticks that writes nothing needs none, one that writes a trace stops before it is killed.
-    states = [final] if args.out is not None else []
-    steps = []
+    # The trace is written as the run goes and kept nowhere; the events are kept for --log,
+    # and the memory is watched: a run of a billion ticks that logs nothing needs none, one
+    # that logs stops before it is killed.
     events = []
     memory = default_memory_mib()
+    source = f"help-alliance simulate, seed {args.seed}"
     print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
-    for tick in run(scenario, args.seed, ticks):
-        if not args.quiet:
-            print("\n".join(timeline(scenario, final, tick)))
-        if args.log is not None:
-            seen = observe(scenario, final, tick.choice, tick.state, tick.sent, motivation=True)
-            events.append((tick.tick, seen))
-        if args.out is not None:
-            states.append(tick.state)
-            steps.append(tick.choice)
-        final, taken = tick.state, tick.tick
-        if taken % 4096 == 0 and memory is not None and rss_mib() >= memory:
+
+    def played() -> Iterator[tuple[Choice, State]]:
+        nonlocal final, taken
+        for tick in run(scenario, args.seed, ticks):
+            if not args.quiet:
+                print("\n".join(timeline(scenario, final, tick)))
+            if args.log is not None:
+                seen = observe(scenario, final, tick.choice, tick.state, tick.sent, motivation=True)
+                events.append((tick.tick, seen))
+            final, taken = tick.state, tick.tick
+            if taken % 4096 == 0 and memory is not None and rss_mib() >= memory:
+                raise UsageError(
+                    f"--ticks {ticks}: stopped at tick {taken}, the run kept for --log has"
+                    f" outgrown the memory ({memory} MiB): expected fewer ticks"
+                )
+            yield tick.choice, tick.state
+
+    if args.out is None:
+        collections.deque(played(), maxlen=0)
+    else:
+        trace = trace_to_itf(scenario, initial(scenario), played(), source)
+        trace["#meta"]["scenario-file"] = portable(args.scenario)  # so replay finds it
+        limit = counterexample.MAX_TRACE_BYTES  # looked up now: a test may lower it
+        try:
+            write_text(args.out, trace_text(trace), limit)
+        except TooLarge:
             raise UsageError(
-                f"--ticks {ticks}: stopped at tick {taken}, the run kept for --out or --log"
-                f" has outgrown the memory ({memory} MiB): expected fewer ticks"
-            )
+                f"--ticks {ticks}: stopped at tick {taken}, the trace for --out would be larger"
+                f" than {size_text(limit)}, the most replay reads: expected fewer ticks"
+            ) from None
     if args.log is not None:
-        source = f"help-alliance simulate, seed {args.seed}"
         write_text(args.log, "".join(log_lines(scenario, events, taken, source=source)))
         print(f"event log: {args.log} ({taken} ticks)")
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
     if args.out is not None:
-        trace = trace_to_itf(
-            scenario, states, steps, source=f"help-alliance simulate, seed {args.seed}"
-        )
-        trace["#meta"]["scenario-file"] = portable(args.scenario)  # so replay finds it
-        write_json(args.out, trace)
-        print(f"trace: {args.out} ({len(states)} states)")
+        print(f"trace: {args.out} ({taken + 1} states)")
     if not left:
         print(f"mission complete at tick {taken}")
         return 0

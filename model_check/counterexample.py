@@ -26,8 +26,9 @@ from reference.trace import (
     expect_field,
     state_from_itf,
     state_to_itf,
+    trace_text,
     trace_to_itf,
-    write_json,
+    write_text,
 )
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,13 +67,11 @@ def write_counterexample(
 ) -> tuple[list[State], list[Choice]]:
     """Write the counterexample to ``path``; return its states and choices."""
     walked = replay(scenario, lasso.stem + lasso.cycle)
-    states = [initial(scenario)] + [s for _, s in walked]
-    steps = [c for c, _ in walked]
     loop_choice = None
     if lasso.cycle:
-        states.pop()  # the last step leads back to states[loop]
-        loop_choice = steps.pop()
-    trace = trace_to_itf(scenario, states, steps, source="help-alliance check", loop=lasso.loop)
+        loop_choice, _ = walked.pop()  # the last step leads back to states[loop]
+    start = initial(scenario)
+    trace = trace_to_itf(scenario, start, walked, source="help-alliance check", loop=lasso.loop)
     trace["#meta"].update(
         {
             "scenario-file": portable(scenario_file),
@@ -83,7 +82,9 @@ def write_counterexample(
     )
     if loop_choice is not None:
         trace["#meta"]["loop-choice"] = choice_to_itf(loop_choice)
-    write_json(path, trace)
+    write_text(path, trace_text(trace))
+    states = [start] + [s for _, s in walked]
+    steps = [c for c, _ in walked]
     return states, steps
 
 

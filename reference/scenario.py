@@ -207,7 +207,9 @@ def read_input(
         with open(name, "rb") as f:
             data = f.read(limit + 1)
         if len(data) > limit:
-            raise error(f"{name}: cannot read {what}: expected at most {_size(limit)}, found more")
+            raise error(
+                f"{name}: cannot read {what}: expected at most {size_text(limit)}, found more"
+            )
         return data
     except ValueError as exc:  # a NUL in the name
         if isinstance(exc, error):
@@ -221,7 +223,8 @@ def read_input(
         raise error(f"{name}: cannot read {what}: {exc.strerror or exc}") from None
 
 
-def _size(limit: int) -> str:
+def size_text(limit: int) -> str:
+    """A byte count as messages give it: in MiB when it is one or more."""
     return f"{limit >> 20} MiB" if limit >= 1 << 20 else f"{limit} bytes"
 
 

@@ -13,7 +13,8 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -195,24 +196,21 @@ def _integers(value: object, where: str, length: int | None = None) -> tuple[int
 
 def trace_to_itf(
     scenario: Scenario,
-    states: list[State],
-    steps: list[Choice],
+    start: State,
+    path: Iterable[tuple[Choice, State]],
     source: str,
     loop: int | None = None,
 ) -> dict[str, Any]:
-    """An ITF trace: ``states[0]`` is the initial state, ``steps[t-1]`` led to ``states[t]``."""
-    if len(steps) != len(states) - 1:
-        raise ValueError("a trace needs one choice per step")
-    itf_states = []
-    for t, state in enumerate(states):
-        value = state_to_itf(scenario, state, t)
-        meta: dict[str, Any] = {"index": t}
-        if t == 0:
-            meta["step"] = "init"
-        else:
-            meta["step"] = "tick"
-            meta["choice"] = choice_to_itf(steps[t - 1])
-        itf_states.append({"#meta": meta, **value})
+    """An ITF trace of the run from ``start`` along ``path``, each choice with the state it
+    led to. Its ``states`` is an iterator that makes each ITF state as it is read, so that
+    :func:`trace_text` can write a run of a million ticks without holding it."""
+
+    def states() -> Iterator[dict[str, Any]]:
+        yield {"#meta": {"index": 0, "step": "init"}, **state_to_itf(scenario, start, 0)}
+        for t, (choice, state) in enumerate(path, 1):
+            meta = {"index": t, "step": "tick", "choice": choice_to_itf(choice)}
+            yield {"#meta": meta, **state_to_itf(scenario, state, t)}
+
     trace: dict[str, Any] = {
         "#meta": {
             "format": FORMAT,
@@ -221,44 +219,94 @@ def trace_to_itf(
             "scenario": scenario.name,
         },
         "vars": VARS,
-        "states": itf_states,
+        "states": states(),
     }
     if loop is not None:
         trace["loop"] = loop
     return trace
 
 
-def write_json(path: str | os.PathLike[str], value: Any) -> None:
-    """Write ``value`` as JSON all at once: a reader never sees half a file."""
-    write_text(path, json.dumps(value, indent=1, sort_keys=False) + "\n")
+# No text of a trace holds a NUL: scenario names are [a-z0-9-] and file names cannot have one.
+_MARK = "\0state\0"
 
 
-def write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` all at once (a temporary file renamed into place).
+def trace_text(trace: dict[str, Any]) -> Iterator[str]:
+    """The text of ``trace``, ``json.dumps(trace, indent=1)`` and a newline, in pieces of one
+    state each: ``trace["states"]`` may be an iterator, read as the text is.
+
+    Where the states go and how they are indented is read off ``json``'s own text of the
+    trace with two marks for states, so the pieces are the very text of ``json.dumps``."""
+    frame = json.dumps({**trace, "states": [_MARK, _MARK]}, indent=1)
+    head, between, tail = frame.split(json.dumps(_MARK))
+    indent = "\n" + head[head.rindex("\n") + 1 :]
+    for k, state in enumerate(trace["states"]):
+        yield (between if k else head) + json.dumps(state, indent=1).replace("\n", indent)
+    yield tail + "\n"
+
+
+class TooLarge(ValueError):
+    """Text longer than the limit it was written under (:func:`write_text`)."""
+
+    def __init__(self, target: Path, limit: int) -> None:
+        super().__init__(f"{target}: expected at most {limit} bytes, found more")
+        self.limit = limit
+
+
+def write_text(
+    path: str | os.PathLike[str], text: str | Iterable[str], limit: int | None = None
+) -> None:
+    """Write ``text``, a string or its pieces as they are made, all at once: into a temporary
+    file in the target's folder, renamed into place at the end, so a reader never sees half a
+    file and a write that fails (an error, Ctrl-C, :class:`TooLarge`) leaves none.
 
     A target that exists and is not a regular file (``/dev/null``, a pipe) is written into,
-    never replaced. An error names the target, not the temporary file."""
+    never replaced. Text of more than ``limit`` bytes raises :class:`TooLarge` before the
+    piece that passes it is written. An error of the file names the target, not the
+    temporary file; an error of making the pieces passes as it is."""
     target = Path(path)
+    pieces = [text] if isinstance(text, str) else text
     if target.exists() and not target.is_file():
-        try:
-            with open(target, "w", encoding="utf-8") as f:
-                f.write(text)
-        except OSError as e:  # the flush at close names no file
-            raise OSError(e.errno, e.strerror, str(target)) from None
+        with _naming(target):
+            fd = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        _pour(fd, pieces, limit, target)
         return
-    try:
+    with _naming(target):
         fd, tmp = tempfile.mkstemp(dir=target.parent or Path("."), prefix=f".{target.name}.")
+    try:
+        _pour(fd, pieces, limit, target)
+        with _naming(target):
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not mkstemp's 0600
+            os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _pour(fd: int, pieces: Iterable[str], limit: int | None, target: Path) -> None:
+    # Only the file's own errors are named as the target's: one of making a piece (a print
+    # of the timeline into a full disk) is not the trace's.
+    with _naming(target):
+        f = os.fdopen(fd, "wb")
+    size = 0
+    try:
+        for piece in pieces:
+            data = piece.encode("utf-8")
+            size += len(data)
+            if limit is not None and size > limit:
+                raise TooLarge(target, limit)
+            with _naming(target):
+                f.write(data)
+    finally:
+        with _naming(target):  # the flush at close names no file
+            f.close()
+
+
+@contextmanager
+def _naming(target: Path) -> Iterator[None]:
+    """An error of the file as one of ``target``: the temporary file is not the user's."""
+    try:
+        yield
     except OSError as e:
         raise OSError(e.errno, e.strerror, str(target)) from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not mkstemp's 0600
-        os.replace(tmp, target)
-    except BaseException as e:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(e, OSError):
-            raise OSError(e.errno, e.strerror, str(target)) from None
-        raise

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import pytest
 
+from model_check import counterexample
+from model_check.cli import main
+
 from .conftest import STANDARD, cli
 
 ITF_VARS = ["tick", "robots", "boxes", "channel", "losses_left", "fired", "clock"]
@@ -148,3 +151,30 @@ def test_a_failed_write_to_a_device_names_the_device() -> None:
     assert done.returncode == 2
     assert done.stderr == "help-alliance: error: /dev/full: No space left on device\n"
     assert Path("/dev/full").is_char_device()
+
+
+def test_a_trace_larger_than_replay_reads_is_refused_not_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/simulation.md section 3: simulate writes no trace larger than the reader takes
+    (MAX_TRACE_BYTES, spec/trace-format.md section 4). A trace of exactly the limit is
+    written and replays; a byte more is refused as it is written, exit 2, with the limit and
+    fewer ticks in the message, and leaves no file. The limit is lowered here; 256 MiB is
+    the same rule, only slower to reach."""
+    first = tmp_path / "first.itf.json"
+    assert main(["simulate", TWO, "--quiet", "--out", str(first)]) == 0
+    size = first.stat().st_size
+    monkeypatch.setattr(counterexample, "MAX_TRACE_BYTES", size)
+    out = tmp_path / "t.itf.json"
+    assert main(["simulate", TWO, "--quiet", "--out", str(out)]) == 0
+    assert out.read_bytes() == first.read_bytes()
+    assert main(["replay", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    monkeypatch.setattr(counterexample, "MAX_TRACE_BYTES", size - 1)
+    refused = tmp_path / "refused.itf.json"
+    assert main(["simulate", TWO, "--quiet", "--out", str(refused)]) == 2
+    assert capsys.readouterr().err == (
+        "help-alliance: error: --ticks 200: stopped at tick 14, the trace for --out would be"
+        f" larger than {size - 1} bytes, the most replay reads: expected fewer ticks\n"
+    )
+    assert sorted(tmp_path.iterdir()) == [first, out]

@@ -33,7 +33,7 @@ from reference.model import (
 )
 from reference.scenario import Scenario
 from reference.simulate import draw
-from reference.trace import choice_from_itf, state_from_itf, trace_to_itf
+from reference.trace import choice_from_itf, state_from_itf, trace_text, trace_to_itf
 
 RUNS = settings(max_examples=60, deadline=None)
 
@@ -139,7 +139,8 @@ def test_same_choices_give_the_same_trace(sc: Scenario, rng: random.Random) -> N
     run = list(walk(sc, rng))
     states = [initial(sc), *(after for _, _, after, _ in run)]
     steps = [choice for _, choice, _, _ in run]
-    itf = json.loads(json.dumps(trace_to_itf(sc, states, steps, "test")))["states"]
+    path = [(choice, after) for _, choice, after, _ in run]
+    itf = json.loads("".join(trace_text(trace_to_itf(sc, states[0], path, "test"))))["states"]
     read = [state_from_itf(sc, x) for x in itf]
     assert read == states
     assert [choice_from_itf(x["#meta"]["choice"]) for x in itf[1:]] == steps
