@@ -187,7 +187,7 @@ def _simulate(args: argparse.Namespace) -> int:
         collections.deque(played(), maxlen=0)
     else:
         trace = trace_to_itf(scenario, initial(scenario), played(), source)
-        trace["#meta"]["scenario-file"] = portable(args.scenario)  # so replay finds it
+        trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)  # so replay finds it
         limit = counterexample.MAX_TRACE_BYTES  # looked up now: a test may lower it
         try:
             write_text(args.out, trace_text(trace), limit)

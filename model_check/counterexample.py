@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -45,22 +46,29 @@ ROOT = Path(__file__).resolve().parent.parent
 """The repository: scenario files under it are named relative to it in traces."""
 
 
-def portable(scenario_file: str) -> str:
-    """``scenario_file`` relative to the repository when inside it, so a trace written in one
-    checkout is byte-identical to the one written in another."""
+def portable(scenario_file: str, trace: str | os.PathLike[str]) -> str:
+    """How the trace at ``trace`` names ``scenario_file``: relative to the repository when
+    inside it, so a trace written in one checkout is byte-identical to the one written in
+    another; else relative to the trace's folder, so the two can move together and be
+    replayed from any folder (spec/trace-format.md section 4)."""
     path = Path(scenario_file).resolve()
-    return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else scenario_file
+    if path.is_relative_to(ROOT):
+        return path.relative_to(ROOT).as_posix()
+    return Path(os.path.relpath(path, Path(trace).resolve().parent)).as_posix()
 
 
-def locate(scenario_file: str) -> str:
-    """A scenario file named in a trace: as given, else relative to the repository."""
-    try:
-        given = Path(scenario_file).exists() or Path(scenario_file).is_absolute()
-    except OSError:  # a name the system cannot look up (too long): reading it says why
-        given = True
-    if given:
-        return scenario_file
-    return str(ROOT / scenario_file)
+def locate(scenario_file: str, trace: str) -> str | None:
+    """The scenario file that the trace at ``trace`` names: as given when absolute, else
+    relative to the trace's folder, else relative to the repository; None if in neither."""
+    given = Path(scenario_file)
+    places = [given] if given.is_absolute() else [Path(trace).parent / given, ROOT / given]
+    for place in places:
+        try:
+            if place.exists():
+                return str(place)
+        except OSError:  # a name the system cannot look up (too long): reading it says why
+            return str(place)
+    return None
 
 
 class TraceError(ValueError):
@@ -84,7 +92,7 @@ def write_counterexample(
     trace = trace_to_itf(scenario, start, walked, source="help-alliance check", loop=lasso.loop)
     trace["#meta"].update(
         {
-            "scenario-file": portable(scenario_file),
+            "scenario-file": portable(scenario_file, path),
             "mutant": scenario.mutant,
             "property": prop,
             "choice-indices": lasso.stem + lasso.cycle,
@@ -124,8 +132,14 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
             raise Invalid(f"#meta.mutant: expected a known mutant, found {describe(mutant)}")
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
+    found = scenario_file or locate(source, path)
+    if found is None:
+        raise TraceError(
+            f"{path}: #meta.scenario-file: expected a scenario file, relative to the trace's"
+            f" folder or to the repository (or give --scenario), found {source!r}, in neither"
+        )
     try:
-        scenario = load_scenario(source if scenario_file else locate(source))
+        scenario = load_scenario(found)
     except ScenarioError as e:
         raise TraceError(f"{path}: its scenario does not load: {e}") from None
     return dataclasses.replace(scenario, mutant=mutant), trace

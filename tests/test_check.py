@@ -547,7 +547,8 @@ R1 = ("states", 2, "robots", "r1")
         ),
         (
             _edit(_set("#meta", "scenario-file", to="x" * 5000)),
-            "its scenario does not load: " + "x" * 5000 + ": cannot read the scenario:",
+            # looked up first in the trace's folder (spec/trace-format.md section 4)
+            "/" + "x" * 5000 + ": cannot read the scenario: File name too long",
         ),
         (
             _edit(_set("#meta", "scenario", to="two-robots-one-heavy")),

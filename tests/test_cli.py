@@ -128,6 +128,33 @@ def test_a_folder_where_a_counterexample_goes_is_refused_before_exploring(tmp_pa
     assert done.stdout == ""
 
 
+def test_a_trace_names_an_outside_scenario_relative_to_itself(tmp_path: Path) -> None:
+    """spec/trace-format.md section 4: a scenario outside the repository is named relative
+    to the trace's folder, so the trace replays from any folder, and moves with it."""
+    (tmp_path / "in").mkdir()
+    scenario = tmp_path / "in" / "mine.yaml"
+    scenario.write_text(Path(TWO).read_text())
+    out = tmp_path / "out" / "t.itf.json"
+    out.parent.mkdir()
+    done = cli("simulate", str(scenario), "--quiet", "--out", str(out))
+    assert done.returncode in (0, 1), done.stderr
+    assert json.loads(out.read_text())["#meta"]["scenario-file"] == "../in/mine.yaml"
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    for folder in ("in", "out"):
+        (tmp_path / folder).rename(moved / folder)
+    # The tests run in the repository's folder: neither that nor the trace's is the other.
+    replayed = cli("replay", str(moved / "out" / "t.itf.json"), "--quiet")
+    assert replayed.returncode == 0, replayed.stdout + replayed.stderr
+    (moved / "in" / "mine.yaml").unlink()
+    missing = cli("replay", str(moved / "out" / "t.itf.json"), "--quiet")
+    assert missing.returncode == 2
+    assert (
+        "#meta.scenario-file: expected a scenario file, relative to the trace's folder or to the"
+        " repository (or give --scenario), found '../in/mine.yaml', in neither" in missing.stderr
+    )
+
+
 def test_a_reader_that_stops_early_loses_no_file_and_no_exit_code(tmp_path: Path) -> None:
     """README, exit codes: ``check ... | head -1`` still writes every counterexample and
     exits 1 for the violation, though its reader went away after one line."""

@@ -144,7 +144,7 @@ def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario, tmp_path
         path = [(t.choice, t.state) for t in ticks(standard, seed)]
         source = f"help-alliance simulate, seed {seed}"
         trace = trace_to_itf(standard, initial(standard), path, source)
-        trace["#meta"]["scenario-file"] = portable(standard.source)  # as simulate names it
+        trace["#meta"]["scenario-file"] = portable(standard.source, out)  # as simulate names it
         # The whole trace in one json.dumps, as simulate wrote it before it wrote state by state.
         return json.dumps({**trace, "states": list(trace["states"])}, indent=1) + "\n"
 
