@@ -34,7 +34,7 @@ from model_check.counterexample import (
 from model_check.explore import Bounds, Graph, default_memory_mib, rss_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
-from reference.events import LogError, log_lines, observe, read_log
+from reference.events import LogError, log_lines, observe, open_log
 from reference.model import MUTANTS, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario
 from reference.simulate import run, timeline
@@ -362,7 +362,8 @@ def _conform(args: argparse.Namespace) -> int:
     if args.log.endswith(".itf.json"):
         verdict = conform_trace(scenario, args.log)
     else:
-        verdict = conform(scenario, read_log(args.log, scenario), bounds)
+        with open_log(args.log, scenario) as log:  # judged as it is read, within the bounds
+            verdict = conform(scenario, log, bounds)
     if args.json:
         print(json.dumps({"log": args.log, "scenario": scenario.name, **verdict.to_json()}))
     else:

@@ -32,6 +32,7 @@ from reference.events import (
     Line,
     Log,
     LogError,
+    LogReader,
     Reader,
     observe,
 )
@@ -66,10 +67,17 @@ from reference.model import (
 from reference.scenario import Scenario
 from reference.simulate import describe_factors, describe_message
 
+CHECK_EVERY = 256
+"""The bounds are looked at every this many environment choices of a state and every this
+many lines read (spec/conformance.md section 2, "Bounds")."""
 
-@dataclass(frozen=True)
+
+@dataclass(slots=True)
 class Node:
-    """A frontier state with the way the oracle reached it (its parent and the choice)."""
+    """A frontier state with the way the oracle reached it (its parent and the choice).
+
+    Breadth first, a node's run is kept only as far back as an explanation reads it (the
+    acceptance behind an impatience reset, ``Oracle._trim``); ``parent`` is None beyond."""
 
     state: State
     tick: int
@@ -180,6 +188,26 @@ class _Candidate:
     after: State
     events: list[Event]
     failure: _Failure | None
+    wrong: int  # its disagreements with the tick's lines, the first being ``failure``
+
+
+class _Tally:
+    """The lines of one tick as the multiset rules 1 and 2 count them: each distinct event
+    with the numbers of its lines in file order, and the receptions and search ends they
+    claim. A step is judged against the distinct events, so a tick of 200,000 identical lines
+    costs it what a tick of one line does (spec/conformance.md section 3)."""
+
+    def __init__(self, lines: list[Line]) -> None:
+        self.numbers: dict[Event, list[int]] = {}
+        for ln in lines:
+            self.numbers.setdefault(ln.event, []).append(ln.number)
+        self.count = len(lines)
+        self.first = lines[0] if lines else None
+        self.receive: Counter[tuple[int, Message | None]] = Counter()
+        for ev, numbers in self.numbers.items():
+            if ev.kind == "receive":
+                self.receive[ev.robot, ev.msg] += len(numbers)
+        self.found = {ev.robot for ev in self.numbers if ev.kind == "found"}
 
 
 @dataclass(frozen=True)
@@ -190,7 +218,7 @@ class _Block:
 
     first: int
     last: int
-    lines: list[Line]
+    lines: _Tally
     after_block: float
     complete: frozenset[str]
 
@@ -226,6 +254,11 @@ class Oracle:
         self.bounds = bounds
         self.wide = wide
         self._reader = Reader(scenario)
+        # An explanation reads a run back to the acceptance behind an impatience reset, at
+        # most reset_period ticks before; what is older is forgotten (``_trim``).
+        self._memory = 1 + max(r.params.reset_period for r in scenario.robots)
+        self._trimmed = 0
+        self._fed = 0
         start = initial(scenario)
         self.frontier: dict[State, Node] = {start: Node(start, 0)}
         self.tick = 0  # the last tick judged eagerly
@@ -254,6 +287,9 @@ class Oracle:
             except (Invalid, KeyError, TypeError) as e:
                 raise LogError(f"event {self._next_line - 1}: {e}") from None
             line = Line(self._next_line, tick, ev)
+        self._fed += 1
+        if self._fed % CHECK_EVERY == 0:  # reading takes time and memory too, judged or not
+            self._check_clock(f"reading line {line.number} at tick {line.tick}")
         last = self._open[-1].tick if self._open else self._filed
         if line.tick < last or line.tick <= self.tick:
             raise LogError(f"line {line.number}: tick {line.tick} goes back from tick {last}")
@@ -303,13 +339,21 @@ class Oracle:
         self._open = []
         while not self.deferred and self.tick < self._filed:
             block = self._block(self.tick + 1)
-            if block.lines:
+            if block.lines.count:
                 self._advance()
             else:
                 self._cross(block)
+        if not self.deferred:
+            # Breadth first, a tick judged is never looked at again: the oracle holds the lines
+            # of the ticks still to judge, not the log.
+            done = max(0, bisect_right(self._firsts, self.tick + 1) - 1)
+            del self._blocks[:done], self._firsts[:done]
 
     def _file(self, first: int, last: int, lines: list[Line], after_block: float) -> None:
         """File ticks ``first..last`` as blocks, split where a gap begins or ends."""
+        if first > last:
+            return
+        tally = _Tally(lines)
         t = first
         while t <= last:
             g = bisect_left(self._gap_ends, t)  # the first gap not over before t
@@ -318,7 +362,7 @@ class Oracle:
             else:
                 until = self.gaps[g][0] - 1 if g < len(self.gaps) else last
                 upto, complete = min(last, until), self.complete
-            self._blocks.append(_Block(t, upto, lines, after_block, complete))
+            self._blocks.append(_Block(t, upto, tally, after_block, complete))
             self._firsts.append(t)
             t = upto + 1
         self._filed = max(self._filed, last)
@@ -335,7 +379,20 @@ class Oracle:
             return False
         self.frontier, self.tick = frontier, t
         self.widest = max(self.widest, len(frontier))
+        if t >= self._trimmed + self._memory:
+            self._trim()
         return True
+
+    def _trim(self) -> None:
+        """Cut the runs of the frontier ``_memory`` ticks back, further than any explanation
+        reads them, so that breadth first the oracle holds a few ticks of runs, not one node
+        for every tick of the log. Every ``_memory`` ticks, so it costs a step per state."""
+        keep = self.tick - self._memory
+        for node in self.frontier.values():
+            while node.parent is not None and node.tick > keep:
+                node = node.parent
+            node.parent = None
+        self._trimmed = self.tick
 
     def _cross(self, block: _Block) -> None:
         """Breadth first through a silent stretch, skipping its periodic part exactly: every
@@ -409,12 +466,12 @@ class Oracle:
                     continue
                 t = node.tick + 1
                 block = self._block(t)
-                if not block.lines and is_terminal(cand.after):
+                if not block.lines.count and is_terminal(cand.after):
                     t = block.last  # its one run stays put and shows nothing
                 since = path.get(cand.after)  # the loop's first tick, if it closes one
                 if enter(Node(cand.after, t, node, cand.choice)):
                     return
-                if since is not None and not block.lines and since >= block.first - 1:
+                if since is not None and not block.lines.count and since >= block.first - 1:
                     jump = t + (block.last - t) // (t - since) * (t - since)
                     if jump > t and enter(Node(cand.after, jump)):
                         return
@@ -430,58 +487,53 @@ class Oracle:
         lines, after_block, complete = block.lines, block.after_block, block.complete
         self._check_bounds(t)
         if is_terminal(node.state):
-            failure = next(_mismatches([], node.state, lines, complete, after_block, True), None)
-            yield _Candidate(node, None, node.state, [], failure)
+            failure, wrong = _judge([], node.state, lines, complete, after_block, True)
+            yield _Candidate(node, None, node.state, [], failure, wrong)
             return
-        wanted_receive: Counter[tuple[int, Message | None]] = Counter(
-            (ln.event.robot, ln.event.msg) for ln in lines if ln.event.kind == "receive"
-        )
-        wanted_found = {ln.event.robot for ln in lines if ln.event.kind == "found"}
         memo: list[Memo] = [{} for _ in node.state.robots]
         may_deliver = None
         if prefilter and "receive" in complete:
-            may_deliver = _deliverable(self.scenario, node.state, set(wanted_receive))
+            may_deliver = _deliverable(self.scenario, node.state, lines.receive.keys())
 
         found = iter_choices(self.scenario, node.state, may_deliver, lose_late=True)
         for tried, choice in enumerate(found):
-            if tried % 256 == 255:
+            if tried % CHECK_EVERY == CHECK_EVERY - 1:
                 self._check_bounds(t)  # choices the prefilter skips take time too
             if prefilter and not _may_match(
-                node.state, choice, complete, wanted_receive, wanted_found
+                node.state, choice, complete, lines.receive, lines.found
             ):
                 continue
             sent: list[Message] = []
             after = step(self.scenario, node.state, choice, memo=memo, sent=sent)
             self.steps += 1
             events = observe(self.scenario, node.state, choice, after, sent)
-            failure = next(_mismatches(events, after, lines, complete, after_block, False), None)
-            yield _Candidate(node, choice, after, events, failure)
+            failure, wrong = _judge(events, after, lines, complete, after_block, False)
+            yield _Candidate(node, choice, after, events, failure, wrong)
 
     def _check_bounds(self, t: int) -> None:
         b = self.bounds
         if b.max_states is not None and self.steps >= b.max_states:
             raise BoundHit(f"max-states: {b.max_states} model steps tried, at tick {t}")
+        self._check_clock(f"at tick {t}")
+
+    def _check_clock(self, where: str) -> None:
+        """The bounds that reading the log spends too: time and memory."""
+        b = self.bounds
         elapsed = time.monotonic() - self._started
         if b.max_seconds is not None and elapsed >= b.max_seconds:
-            raise BoundHit(f"max-seconds: {b.max_seconds:g} s, at tick {t}")
+            raise BoundHit(f"max-seconds: {b.max_seconds:g} s, {where}")
         if b.max_memory_mib is not None and rss_mib() >= b.max_memory_mib:
-            raise BoundHit(f"max-memory: {b.max_memory_mib} MiB resident, at tick {t}")
+            raise BoundHit(f"max-memory: {b.max_memory_mib} MiB resident, {where}")
 
     # --- explanations (spec/conformance.md section 3) -------------------------------------------
     def _explain(self, t: int, frontier: dict[State, Node]) -> Divergence:
         """No state of ``frontier`` (tick t - 1) steps into tick t as the log says: explain
         from every step, the ones the prefilter skips included, the one that got furthest."""
         tried = [c for node in frontier.values() for c in self._steps(node, prefilter=False)]
-        block = self._block(t)
-        lines, after_block, complete = block.lines, block.after_block, block.complete
 
         def rank(c: _Candidate) -> tuple[float, int]:
             # Furthest down the log first; of those, the step with the fewest disagreements.
-            over = c.choice is None
-            wrong = sum(
-                1 for _ in _mismatches(c.events, c.after, lines, complete, after_block, over)
-            )
-            return (c.failure.position if c.failure else 0.0, -wrong)
+            return (c.failure.position if c.failure else 0.0, -c.wrong)
 
         best = max(tried, key=rank)
         failure = best.failure
@@ -499,7 +551,7 @@ class Oracle:
 
 
 def _deliverable(
-    scenario: Scenario, state: State, wanted: set[tuple[int, Message | None]]
+    scenario: Scenario, state: State, wanted: Set[tuple[int, Message | None]]
 ) -> Callable[[Copy], bool]:
     """The copies a choice may deliver when the tick's receptions are ``wanted`` exactly:
     those received, and any to a robot that may crash in the tick (a copy delivered to a
@@ -541,32 +593,49 @@ def _may_match(
     return found == wanted_found if "found" in complete else wanted_found <= found
 
 
-def _mismatches(
+def _judge(
     events: list[Event],
     after: State,
-    lines: list[Line],
+    lines: _Tally,
     complete: Set[str],
     after_block: float,
     over: bool,
-) -> Iterator[_Failure]:
-    """Every disagreement of one candidate step with the tick's lines (rules 1 and 2 of
-    spec/conformance.md section 2), in the order of the log."""
+) -> tuple[_Failure | None, int]:
+    """How one candidate step disagrees with the tick's lines (rules 1 and 2 of
+    spec/conformance.md section 2): the first disagreement in the order of the log, and how
+    many there are. Lines of one event are taken in file order, each matched while the step
+    has that event left, so the line that fails is the first the step has no event for."""
+    if over:
+        if lines.first is None:
+            return None, 0
+        first = lines.first.number
+        return _Failure(first, first, "over", lines.first.event), lines.count
     produced = Counter(events)
-    for ln in lines:
-        ev = ln.event
-        if over:
-            yield _Failure(ln.number, ln.number, "over", ev)
-        elif ev.kind == "motivation":
-            if not after.alive[ev.robot] or after.robots[ev.robot].m[ev.slot] != ev.value:
-                yield _Failure(ln.number, ln.number, "value", ev)
-        elif produced[ev] > 0:
-            produced[ev] -= 1
+    failure: _Failure | None = None
+    wrong = 0
+    for ev, numbers in lines.numbers.items():
+        if ev.kind == "motivation":
+            if after.alive[ev.robot] and after.robots[ev.robot].m[ev.slot] == ev.value:
+                continue
+            at, problem = numbers[0], "value"
+            wrong += len(numbers)
         else:
-            yield _Failure(ln.number, ln.number, "unlogged", ev)
+            have = produced[ev]
+            produced[ev] = have - len(numbers)
+            if have >= len(numbers):
+                continue
+            at, problem = numbers[have], "unlogged"
+            wrong += len(numbers) - have
+        if failure is None or at < failure.line:
+            failure = _Failure(at, at, problem, ev)
     for ev in events:
-        if ev.kind in complete and produced[ev] > 0:
-            produced[ev] -= 1
-            yield _Failure(after_block, int(after_block + 0.5), "missing", ev)
+        left = produced[ev]
+        if ev.kind in complete and left > 0:
+            wrong += left
+            produced[ev] = 0
+            if failure is None:
+                failure = _Failure(after_block, int(after_block + 0.5), "missing", ev)
+    return failure, wrong
 
 
 # --- describing events and explaining them ---------------------------------------------------
@@ -826,11 +895,12 @@ def _pushers(sc: Scenario, cand: _Candidate) -> str:
     return "pushers after the tick: " + (", ".join(who) or "none") + " (D2, spec/world.md 2.2)"
 
 
-def conform(scenario: Scenario, log: Log, bounds: Bounds = Bounds()) -> Verdict:
-    """Judge a whole log (spec/conformance.md section 2)."""
+def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> Verdict:
+    """Judge a log (spec/conformance.md section 2): a :class:`Log` read whole, or one being
+    read, line by line as it is judged, within the bounds (``LogError`` on a bad line)."""
     oracle = Oracle(scenario, log.complete, log.gaps, bounds)
     try:
-        for line in log.lines:
+        for line in log.lines if isinstance(log, Log) else log:
             oracle.feed(line)
     except Divergence as d:
         return oracle._verdict("diverges", divergence=d)
@@ -838,6 +908,7 @@ def conform(scenario: Scenario, log: Log, bounds: Bounds = Bounds()) -> Verdict:
         return oracle._verdict("unknown", bound=str(b))
     except KeyboardInterrupt:  # Ctrl-C ends the search like a bound, as it does for check
         return oracle._verdict("unknown", bound=f"interrupted at tick {oracle.tick + 1}")
+    assert log.end is not None, "a log read to its end has its end line"
     return oracle.finish(log.end, log.end_line)
 
 

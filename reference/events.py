@@ -9,11 +9,12 @@ anything spec/event-log.md section 5 does not allow, naming the line.
 
 from __future__ import annotations
 
+import io
 import json
+import os
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, BinaryIO, NamedTuple
 
 from reference.model import (
     IDLE,
@@ -26,7 +27,7 @@ from reference.model import (
     help_slot,
     slot_task,
 )
-from reference.scenario import FAULT, HEAVY, Scenario, read_input
+from reference.scenario import FAULT, HEAVY, Scenario, cannot_read, open_input, too_large
 
 FORMAT = "help-alliance-events"
 VERSION = 1
@@ -450,84 +451,166 @@ class Reader:
         return frozenset(complete), tuple(sorted(ranges))
 
 
-def read_log(path: str | Path, scenario: Scenario) -> Log:
-    """Read an event log of ``scenario`` from a file (spec/event-log.md section 5)."""
-    return parse_log(read_input(path, "the log", LogError, MAX_LOG_BYTES), scenario, str(path))
+class LogReader:
+    """An event log read a line at a time (spec/event-log.md section 5): the header when it is
+    made (``complete``, ``gaps``), then an event :class:`Line` for each iteration, then, once
+    the iteration is over, the ``end`` tick and its line ``end_line``. Each line is checked as
+    it is reached and every problem is a ``LogError`` naming the file and the line, so a
+    caller that judges the events as they come (``help-alliance conform``) holds one line of
+    the log at a time, never the file. ``limit`` caps the bytes read from a stream of unknown
+    size (a pipe, a device); :func:`open_log` refuses a larger regular file before this."""
 
+    def __init__(
+        self, stream: BinaryIO, scenario: Scenario, source: str, limit: int | None = None
+    ) -> None:
+        self.stream = stream
+        self.scenario = scenario
+        self.source = source
+        self.limit = limit
+        self.end: int | None = None
+        self.end_line: int | None = None
+        self._bytes = 0
+        self._reader = Reader(scenario)
+        self._objects = self._split()
+        first = next(self._objects, None)
+        if first is None:
+            raise LogError(f"{source}: the log is empty: expected a header line first")
+        _, obj = first
+        try:
+            if obj["kind"] != "header":
+                raise Invalid(f"expected the header line first, found a {obj['kind']!r} line")
+            self.complete, self.gaps = self._reader.header(obj)
+        except Invalid as e:
+            raise LogError(f"{source}:1: {e}") from None
 
-def _split(data: bytes, source: str) -> Iterator[tuple[int, dict[str, Any]]]:
-    if not data:
-        raise LogError(f"{source}: the log is empty: expected a header line first")
-    chunks = data.split(b"\n")
-    for number, raw in enumerate(chunks, 1):
-        if number == len(chunks):
-            if raw:  # the problems of the lines before come first, in file order
+    def __enter__(self) -> LogReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stream.close()
+
+    def __iter__(self) -> Iterator[Line]:
+        last_tick, number = 0, 1
+        for number, obj in self._objects:
+            try:
+                line = self._line(number, obj, last_tick)
+            except Invalid as e:
+                raise LogError(f"{self.source}:{number}: {e}") from None
+            if line is not None:
+                last_tick = line.tick
+                yield line
+        if self.end is None:
+            raise LogError(f"{self.source}:{number}: the log has no end line: it is truncated")
+
+    def log(self) -> Log:
+        """Every line read into one :class:`Log`."""
+        lines = tuple(self)
+        assert self.end is not None, "the iteration raises on a log without an end line"
+        assert self.end_line is not None
+        return Log(
+            self.source,
+            self.scenario.name,
+            self.complete,
+            self.gaps,
+            lines,
+            self.end,
+            self.end_line,
+        )
+
+    def _line(self, number: int, obj: dict[str, Any], last_tick: int) -> Line | None:
+        """Line ``number`` after the header: an event, or None for the end line."""
+        if self.end is not None:
+            raise Invalid(f"a line after the end line (line {self.end_line})")
+        if obj["kind"] == "header":
+            raise Invalid("a second header line")
+        if obj["kind"] == "end":
+            self._reader.fields(obj, _FIELDS["end"], "end")
+            self.end, self.end_line = _number(obj["tick"], "tick", 0), number
+            if self.end < last_tick:
+                raise Invalid(
+                    f"tick: the end tick {self.end} is before the last event's {last_tick}"
+                )
+            return None
+        tick, event = self._reader.event(obj)
+        if tick < last_tick:
+            raise Invalid(f"tick: {tick} goes back from tick {last_tick} of the line before")
+        return Line(number, tick, event)
+
+    def _read(self, size: int) -> bytes:
+        """Up to ``size`` bytes of the next line, counted against the limit."""
+        try:
+            chunk = self.stream.readline(size)
+        except OSError as exc:
+            raise LogError(cannot_read(self.source, "the log", exc)) from None
+        self._bytes += len(chunk)
+        if self.limit is not None and self._bytes > self.limit:
+            raise LogError(too_large(self.source, "the log", self.limit))
+        return chunk
+
+    def _split(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        """The lines as JSON objects with a kind, numbered from 1."""
+        number = 0
+        while raw := self._read(MAX_LINE + 2):
+            number += 1
+            length = len(raw)
+            while not raw.endswith(b"\n") and (more := self._read(MAX_LINE)):
+                length += len(more)  # a line too long to keep: only its length is wanted
+                raw = more
+            if not raw.endswith(b"\n"):
                 raise LogError(
-                    f"{source}:{number}: the last line has no line end: "
+                    f"{self.source}:{number}: the last line has no line end: "
                     "the log was cut off while written"
                 )
-            return
-        try:
-            if len(raw) > MAX_LINE:
-                raise Invalid(f"the line is {len(raw)} bytes long; at most {MAX_LINE} are allowed")
             try:
-                text = raw.decode("utf-8")
-            except UnicodeDecodeError:
-                raise Invalid("not UTF-8 text") from None
-            if not text.strip():
-                raise Invalid("an empty line: every line is one JSON object")
-            try:
-                obj = strict_json(text)
-            except json.JSONDecodeError as e:
-                raise Invalid(f"not JSON: {e.msg} at column {e.colno}") from None
-            if not isinstance(obj, dict):
-                raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
-            if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
-                kinds = ", ".join(_FIELDS)
-                raise Invalid(f"kind: expected one of {kinds}, found {_show(obj.get('kind'))}")
-        except Invalid as e:
-            raise LogError(f"{source}:{number}: {e}") from None
-        yield number, obj
+                yield number, _object(raw[:-1], length - 1)
+            except Invalid as e:
+                raise LogError(f"{self.source}:{number}: {e}") from None
+
+
+def _object(raw: bytes, length: int) -> dict[str, Any]:
+    """One line (``length`` bytes long, without its line end) as a JSON object with a kind;
+    ``raw`` is the line itself unless it is too long to be one."""
+    if length > MAX_LINE:
+        raise Invalid(f"the line is {length} bytes long; at most {MAX_LINE} are allowed")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise Invalid("not UTF-8 text") from None
+    if not text.strip():
+        raise Invalid("an empty line: every line is one JSON object")
+    try:
+        obj = strict_json(text)
+    except json.JSONDecodeError as e:
+        raise Invalid(f"not JSON: {e.msg} at column {e.colno}") from None
+    if not isinstance(obj, dict):
+        raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
+    if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
+        kinds = ", ".join(_FIELDS)
+        raise Invalid(f"kind: expected one of {kinds}, found {_show(obj.get('kind'))}")
+    return obj
+
+
+def open_log(path: str | os.PathLike[str], scenario: Scenario) -> LogReader:
+    """An event log file of ``scenario``, its header read, to read line by line in a ``with``
+    block (spec/event-log.md section 5)."""
+    name = os.fspath(path)
+    stream = open_input(name, "the log", LogError, MAX_LOG_BYTES)
+    try:
+        return LogReader(stream, scenario, name, MAX_LOG_BYTES)
+    except BaseException:
+        stream.close()
+        raise
+
+
+def read_log(path: str | os.PathLike[str], scenario: Scenario) -> Log:
+    """Read a whole event log of ``scenario`` from a file (spec/event-log.md section 5)."""
+    with open_log(path, scenario) as reader:
+        return reader.log()
 
 
 def parse_log(data: bytes, scenario: Scenario, source: str = "<log>") -> Log:
     """Parse the bytes of an event log; every problem is a ``LogError`` naming the line."""
-    reader = Reader(scenario)
-    lines: list[Line] = []
-    complete: frozenset[str] = frozenset()
-    gaps: tuple[tuple[int, int], ...] = ()
-    end = end_line = None
-    last_tick = 0
-    for number, obj in _split(data, source):
-        try:
-            if end is not None:
-                raise Invalid(f"a line after the end line (line {end_line})")
-            if number == 1:
-                if obj["kind"] != "header":
-                    raise Invalid(f"expected the header line first, found a {obj['kind']!r} line")
-                complete, gaps = reader.header(obj)
-                continue
-            if obj["kind"] == "header":
-                raise Invalid("a second header line")
-            if obj["kind"] == "end":
-                reader.fields(obj, _FIELDS["end"], "end")
-                end, end_line = _number(obj["tick"], "tick", 0), number
-                if end < last_tick:
-                    raise Invalid(
-                        f"tick: the end tick {end} is before the last event's {last_tick}"
-                    )
-                continue
-            tick, event = reader.event(obj)
-            if tick < last_tick:
-                raise Invalid(f"tick: {tick} goes back from tick {last_tick} of the line before")
-            last_tick = tick
-            lines.append(Line(number, tick, event))
-        except Invalid as e:
-            raise LogError(f"{source}:{number}: {e}") from None
-    if end is None or end_line is None:
-        last = data.count(b"\n")
-        raise LogError(f"{source}:{last}: the log has no end line: it is truncated")
-    return Log(source, scenario.name, complete, gaps, tuple(lines), end, end_line)
+    return LogReader(io.BytesIO(data), scenario, source).log()
 
 
 def log_lines(

@@ -13,7 +13,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import event_logs
-from reference.events import COMPLETABLE, LogError, dumps, parse_log, read_log
+from reference import events
+from reference.events import COMPLETABLE, LogError, dumps, open_log, parse_log, read_log
 from reference.scenario import Scenario, load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR
@@ -312,3 +313,55 @@ def test_read_log_names_unreadable_files(tmp_path: Path) -> None:
         read_log(tmp_path / "absent.jsonl", TWO)
     with pytest.raises(LogError, match="it is a directory"):
         read_log(tmp_path, TWO)
+
+
+def test_a_log_is_read_a_line_at_a_time(tmp_path: Path) -> None:
+    """Section 5: conform reads a log line by line: the events before a malformed line come
+    out first, and the malformed line is refused when it is reached, naming it."""
+    found = {"tick": 1, "kind": "found", "robot": "r0", "box": "b0"}
+    path = tmp_path / "run.jsonl"
+    path.write_bytes(text(HEADER, found, found) + b"{nope\n" + text({"tick": 1, "kind": "end"}))
+    with open_log(path, TWO) as log:
+        lines = iter(log)
+        assert [next(lines).number, next(lines).number] == [2, 3]
+        with pytest.raises(LogError, match=r"run\.jsonl:4: not JSON"):
+            next(lines)
+
+
+@pytest.mark.parametrize(
+    "data",
+    [
+        b"[" * 100000 + b"\n",
+        text(HEADER) + b"[" * 100000,
+        text(HEADER)[:-1],
+        text(HEADER),
+        b"\n\n",
+    ],
+    ids=["a-long-line", "a-long-last-line", "no-line-end", "no-end-line", "empty-lines"],
+)
+def test_a_file_and_its_bytes_get_the_same_refusal(tmp_path: Path, data: bytes) -> None:
+    """Section 5: reading a file line by line refuses it as parsing its bytes does."""
+    path = tmp_path / "run.jsonl"
+    path.write_bytes(data)
+    with pytest.raises(LogError) as read:
+        read_log(path, TWO)
+    with pytest.raises(LogError) as parsed:
+        parse_log(data, TWO, str(path))
+    assert str(read.value) == str(parsed.value)
+
+
+def test_a_log_too_large_is_refused_before_a_line_is_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Section 5: a file larger than the cap is refused before its first line is read (its
+    first line is not JSON, and that is not what is said); a device of unknown size, once the
+    cap is read."""
+    monkeypatch.setattr(events, "MAX_LOG_BYTES", 100)
+    path = tmp_path / "big.jsonl"
+    path.write_bytes(b"{nope\n" * 20)
+    with pytest.raises(LogError, match=r"big\.jsonl: cannot read the log: expected at most 100"):
+        read_log(path, TWO)
+    with pytest.raises(
+        LogError, match=r"^/dev/zero: cannot read the log: expected at most 100 bytes, found more$"
+    ):
+        read_log("/dev/zero", TWO)

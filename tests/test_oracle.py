@@ -4,21 +4,43 @@ line, and the fuzz test that it never crashes and never calls a contradiction co
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 from collections import Counter
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from model_check import oracle as oracle_module
+from model_check.cli import main
 from model_check.explore import Bounds
-from model_check.oracle import Divergence, Oracle, _deliverable, _may_match, conform
+from model_check.oracle import (
+    Divergence,
+    Oracle,
+    _deliverable,
+    _judge,
+    _may_match,
+    _Tally,
+    conform,
+)
 from model_check.strategies import event_logs, runs, scenarios
 from model_check.vectors import FOLDER, manifest, vectors
-from reference.events import COMPLETABLE, Event, LogError, dumps, observe, parse_log, read_log
-from reference.model import Message, choices, initial, iter_choices, step
+from reference.events import (
+    COMPLETABLE,
+    Event,
+    Line,
+    LogError,
+    dumps,
+    observe,
+    open_log,
+    parse_log,
+    read_log,
+)
+from reference.model import Message, State, choices, initial, iter_choices, step
 from reference.scenario import Scenario, load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR, cli
@@ -192,6 +214,167 @@ def test_the_silent_skip_gives_the_frontier_of_every_tick(name: str, complete: l
         assert (verdict.divergence.tick if verdict.divergence else None) == diverged, end
         if diverged is None:
             assert list(skipped.frontier) == list(stepped.frontier), end
+
+
+# --- section 2, "Reading and memory" and "Bounds": a log judged as it is read ------------------
+MOTIVATION = {
+    "tick": 1,
+    "robot": "r0",
+    "kind": "motivation",
+    "task": "push",
+    "box": "b0",
+    "value": 2,
+}
+
+
+def _one_long_tick(tmp_path: Path, lines: int) -> Path:
+    """A log of two-robots-one-heavy whose ``lines`` events are all of tick 1 (so reading them
+    judges nothing), then a line that is not JSON."""
+    path = tmp_path / "long.jsonl"
+    header = _full_log(SCENARIOS["two-robots-one-heavy"], 1)[0]
+    path.write_text(dumps(header) + dumps(MOTIVATION) * lines + "not json\n")
+    return path
+
+
+def test_the_bounds_hold_while_the_log_is_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """spec/conformance.md section 2, "Bounds": time and memory are looked at every
+    CHECK_EVERY lines read, judged or not; a bound hit there names the line, and the rest of
+    the log is not read (the line that is not JSON is never reached)."""
+    sc = SCENARIOS["two-robots-one-heavy"]
+    path = _one_long_tick(tmp_path, 100)
+    monkeypatch.setattr(oracle_module, "CHECK_EVERY", 10)
+    with open_log(path, sc) as log:
+        verdict = conform(sc, log, Bounds(max_memory_mib=1))
+    assert (verdict.status, verdict.ticks) == ("unknown", 0)
+    assert verdict.bound == "max-memory: 1 MiB resident, reading line 11 at tick 1"
+    clock = itertools.count()  # one second per look: the clock starts at 0 with the oracle
+    monkeypatch.setattr(oracle_module, "time", SimpleNamespace(monotonic=lambda: next(clock)))
+    with open_log(path, sc) as log:
+        verdict = conform(sc, log, Bounds(max_seconds=3))
+    assert verdict.bound == "max-seconds: 3 s, reading line 31 at tick 1"
+    with open_log(path, sc) as log, pytest.raises(LogError, match=r"long\.jsonl:102: not JSON"):
+        conform(sc, log, Bounds(max_seconds=1000))
+
+
+def test_conform_stops_reading_at_a_bound(tmp_path: Path) -> None:
+    """spec/conformance.md section 2, "Bounds", from the command line: exit 2, unknown, the
+    line reached, and no complaint about the line it never read."""
+    path = _one_long_tick(tmp_path, 300)
+    done = cli(
+        "conform", str(SCENARIO_DIR / "two-robots-one-heavy.yaml"), str(path), "--max-memory", "1"
+    )
+    assert done.returncode == 2, done.stderr
+    assert done.stdout == (
+        f"{path}: unknown: a bound was hit (max-memory: 1 MiB resident, reading line 257 at "
+        "tick 1); judged up to tick 0\n"
+    )
+    assert done.stderr == ""
+
+
+def test_breadth_first_the_oracle_holds_a_few_ticks_of_a_long_log(tmp_path: Path) -> None:
+    """spec/conformance.md section 2, "Reading and memory": while judging a log of 3000 ticks
+    the oracle holds the lines of the tick being judged and a few ticks of runs, however far
+    into the log it is."""
+    sc = SCENARIOS["two-robots-one-heavy-crash"]
+    path = tmp_path / "long.jsonl"
+    scenario_file = str(SCENARIO_DIR / "two-robots-one-heavy-crash.yaml")
+    main(["simulate", scenario_file, "--ticks", "3000", "--quiet", "--log", str(path)])
+    with open_log(path, sc) as log:
+        oracle = Oracle(sc, log.complete, log.gaps)
+        for line in log:
+            oracle.feed(line)
+            assert len(oracle._blocks) <= 3, line
+        assert log.end is not None
+        verdict = oracle.finish(log.end, log.end_line)
+    assert (verdict.status, verdict.ticks) == ("conforms", 3000), verdict.report("log")
+    for node in oracle.frontier.values():
+        run: Any = node
+        ticks = 0
+        while run.parent is not None:
+            run, ticks = run.parent, ticks + 1
+        assert ticks <= 2 * oracle._memory
+
+
+# --- section 3: lines count as a multiset -----------------------------------------------------
+def _literal(
+    events: list[Event], after: State, lines: list[Line], complete: set[str], after_block: float
+) -> list[tuple[float, str, Event]]:
+    """Every disagreement of a step with a tick's lines as section 3 words it, line by line in
+    file order: the test's own reading of the rule, to hold ``_judge`` to."""
+    produced = Counter(events)
+    out: list[tuple[float, str, Event]] = []
+    for ln in lines:
+        ev = ln.event
+        if ev.kind == "motivation":
+            if not after.alive[ev.robot] or after.robots[ev.robot].m[ev.slot] != ev.value:
+                out.append((ln.number, "value", ev))
+        elif produced[ev] > 0:
+            produced[ev] -= 1
+        else:
+            out.append((ln.number, "unlogged", ev))
+    for ev in events:
+        if ev.kind in complete and produced[ev] > 0:
+            produced[ev] -= 1
+            out.append((after_block, "missing", ev))
+    return out
+
+
+@FUZZ
+@given(st.data())
+def test_a_step_fails_at_the_first_line_it_does_not_produce(data: st.DataObject) -> None:
+    """spec/conformance.md section 3: judged event by event, with identical lines among them,
+    a step fails where reading the lines one by one in file order first finds it wrong, and
+    has as many disagreements."""
+    scenario = data.draw(scenarios(max_robots=3, max_boxes=2))
+    walked = data.draw(runs(scenario, max_ticks=10))
+    before = walked[-1][1] if walked else initial(scenario)
+    steps = []
+    for choice in choices(scenario, before):
+        sent: list[Message] = []
+        after = step(scenario, before, choice, sent=sent)
+        steps.append((observe(scenario, before, choice, after, sent), after))
+    theta = scenario.robots[0].params.theta
+    motivations = [
+        Event("motivation", r, slot=s, value=v)
+        for r in range(scenario.n)
+        for s in range(len(before.robots[r].m))
+        for v in (0, theta)
+    ]
+    pool = sorted({e for events, _ in steps for e in events} | set(motivations), key=repr)
+    drawn = data.draw(st.lists(st.tuples(st.sampled_from(pool), st.integers(1, 3)), max_size=6))
+    events_of_lines = data.draw(st.permutations([e for e, k in drawn for _ in range(k)]))
+    lines = [Line(n, 1, e) for n, e in enumerate(events_of_lines, 2)]
+    complete = set(data.draw(st.sets(st.sampled_from(COMPLETABLE))))
+    after_block = len(lines) + 1.5
+    for events, after in steps:
+        literal = _literal(events, after, lines, complete, after_block)
+        failure, wrong = _judge(events, after, _Tally(lines), complete, after_block, False)
+        assert wrong == len(literal)
+        got = None if failure is None else (failure.position, failure.problem, failure.event)
+        assert got == (literal[0] if literal else None)
+
+
+def test_identical_lines_cost_a_step_what_one_line_does() -> None:
+    """spec/conformance.md section 3: 20,000 copies of a send at one tick diverge at the
+    second copy with the report two copies give, and in the time of a few: every step of the
+    tick is compared with the one distinct event, not with 20,000 lines (it took 9 s)."""
+    sc = SCENARIOS["four-robots-two-heavy-lossy"]
+    lines = [json.loads(x) for x in (FOLDER / f"{sc.name}.seed1.no-found.jsonl").open()]
+    at = next(i for i, x in enumerate(lines) if x.get("tick") == 5 and x["kind"] == "send")
+    verdicts = []
+    for copies in (2, 20000):
+        log = parse_log(
+            "".join(dumps(x) * (copies if i == at else 1) for i, x in enumerate(lines)).encode(), sc
+        )
+        verdicts.append(conform(sc, log))
+    two, many = verdicts
+    assert two.divergence is not None
+    assert many.divergence is not None
+    assert many.divergence.report() == two.divergence.report()
+    assert many.divergence.line == at + 2
+    assert many.seconds < 3, many.seconds
 
 
 # --- section 4: the API ----------------------------------------------------------------------
