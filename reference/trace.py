@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from reference.events import Invalid
+from reference.events import Invalid, field_path
 from reference.model import (
     MESSAGE_KINDS,
     PHASES,
@@ -162,7 +161,8 @@ def expect_record(
         if key not in fields and key not in extra:
             known = ", ".join(fields)
             raise Invalid(
-                f"{_path(where, key)}: expected only the fields {known}, found an unknown field"
+                f"{field_path(where, key)}: expected only the fields {known},"
+                " found an unknown field"
             )
     for key in fields:
         expect_field(value, key, where)
@@ -174,10 +174,6 @@ def expect_field(record: dict[str, Any], key: str, where: str) -> Any:
     if key not in record:
         raise Invalid(f"{where}.{key}: expected this field, found nothing: the field is missing")
     return record[key]
-
-
-def _path(where: str, key: str) -> str:
-    return f"{where}.{key}" if re.fullmatch(r"#?[A-Za-z0-9_-]+", key) else f"{where}[{key!r}]"
 
 
 def _integer(value: object, where: str) -> int:

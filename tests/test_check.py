@@ -563,7 +563,7 @@ R1 = ("states", 2, "robots", "r1")
         (_edit(_set("states", to=[])), "states: expected the initial state at least"),
         (
             RAW.replace('"strength": 2', '"strength": 2, "strength": 2', 1),
-            "field 'strength' appears twice",
+            "t.itf.json: states[0].robots.r0: field 'strength' appears twice",
         ),
         (RAW.replace('"strength": 2', '"strength": NaN', 1), "NaN is not a number this format"),
         (RAW.replace('"strength": 2', '"strength": ' + "9" * 5000, 1), "a number too long"),

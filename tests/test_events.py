@@ -221,6 +221,12 @@ def test_the_worked_example_of_the_spec_is_what_simulate_writes(tmp_path: Path) 
             "'strength' is missing",
         ),
         (b'{"kind": "header", "kind": "end"}\n', "field 'kind' appears twice"),
+        (
+            text(HEADER, {"tick": 1, "kind": "fault", "robot": "r0", "fault": "partial"}).replace(
+                b'"tick": 1', b'"tick": 1, "extra": [{"x": 1, "x": 2}]'
+            ),
+            ":2: extra[0]: field 'x' appears twice",
+        ),
         (b'{"kind": "header", "version": NaN}\n', "NaN is not a number this format allows"),
         (b"[" * 100000 + b"\n", "the line is 100000 bytes long"),
         (b"[" * 60000 + b"\n", "not JSON"),
@@ -365,3 +371,44 @@ def test_a_log_too_large_is_refused_before_a_line_is_read(
         LogError, match=r"^/dev/zero: cannot read the log: expected at most 100 bytes, found more$"
     ):
         read_log("/dev/zero", TWO)
+
+
+JSON = st.recursive(
+    st.none() | st.integers() | st.text(max_size=3),
+    lambda inner: (
+        st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner, max_size=3)
+    ),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(JSON, st.data())
+def test_a_repeated_key_is_named_by_its_path(value: object, data: st.DataObject) -> None:
+    """spec/trace-format.md section 4, spec/event-log.md section 5: a key twice in one object
+    is named with the path of that object, found in any JSON value."""
+    paths: list[tuple[str, dict[str, object]]] = []
+
+    def walk(v: object, where: str) -> None:
+        if isinstance(v, dict):
+            paths.append((where, v))
+            for k, item in v.items():
+                walk(item, events.field_path(where, k))
+        elif isinstance(v, list):
+            for i, item in enumerate(v):
+                walk(item, f"{where}[{i}]")
+
+    walk(value, "")
+    objects = [(where, obj) for where, obj in paths if obj]
+    if not objects:
+        return
+    where, obj = data.draw(st.sampled_from(objects))
+    key = next(iter(obj))
+    marker = "@@twice@@"
+    obj[marker] = None  # the repeat goes where the marker is
+    text = json.dumps(value).replace(json.dumps(marker), json.dumps(key), 1)
+    expected = f"{where}: field {key!r} appears twice" if where else f"field {key!r} appears twice"
+    with pytest.raises(events.Invalid) as raised:
+        events.strict_json(text)
+    # Only the edited object repeats a key (drawn keys are too short to be the marker).
+    assert str(raised.value) == expected
