@@ -12,6 +12,14 @@ def whole_number(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
 
 
+def natural(text: str) -> int:
+    """A number >= 0: a seed, since ``random.Random(-n)`` is ``random.Random(n)``."""
+    value = whole_number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, found {value}")
+    return value
+
+
 def positive(text: str) -> int:
     value = whole_number(text)
     if value < 1:

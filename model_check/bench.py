@@ -98,7 +98,10 @@ class Row:
     bytes_per_state: float | None = None  # None also when the peak was no higher than before
 
 
-def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+Parser = TypeVar("Parser", bound=argparse.ArgumentParser)
+
+
+def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     """Register ``bench``; the caller dispatches to :func:`run_bench`."""
     bench = sub.add_parser(
         "bench",

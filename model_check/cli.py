@@ -11,17 +11,19 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import dataclasses
 import json
 import os
+import signal
 import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TextIO
+from typing import NoReturn, TextIO
 
 from model_check import bench, counterexample
-from model_check.arguments import positive, seconds, whole_number
+from model_check.arguments import natural, positive, seconds
 from model_check.check import HOLDS, UNKNOWN, VIOLATED, Verdict, check
 from model_check.counterexample import (
     TraceError,
@@ -33,14 +35,24 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.explore import Bounds, Graph, default_memory_mib, rss_mib
+from model_check.explore import Bounds, Graph, default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
-from reference.events import LogError, log_lines, observe, open_log
+from reference import events
+from reference.events import (
+    COMPLETABLE,
+    LogError,
+    dumps,
+    end_line,
+    header,
+    observe,
+    open_log,
+    tick_lines,
+)
 from reference.model import MUTANTS, Choice, State, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario, size_text
 from reference.simulate import run, timeline
-from reference.trace import TooLarge, trace_text, trace_to_itf, write_text
+from reference.trace import Output, TooLarge, trace_text, trace_to_itf
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
@@ -66,8 +78,15 @@ class UsageError(Exception):
     """Bad input that is not a scenario: exit 2 with this message."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument told in one line like every other bad input (exit 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="help-alliance",
         description="Formal model and reference implementation of help-supporting ALLIANCE.",
     )
@@ -84,7 +103,7 @@ def _parser() -> argparse.ArgumentParser:
         default=str(DEFAULT_SCENARIO),
         help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(SCENARIOS.parent.parent)})",
     )
-    sim.add_argument("--seed", type=whole_number, default=1, help="RNG seed (default 1)")
+    sim.add_argument("--seed", type=natural, default=1, help="RNG seed >= 0 (default 1)")
     sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
     sim.add_argument("--log", help="write the run here as an event log (JSON Lines, .jsonl)")
@@ -146,58 +165,63 @@ def _add_bounds(command: argparse.ArgumentParser, states: str) -> None:
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    written: dict[Path, str] = {Path(args.scenario).resolve(): "the scenario"}
+    written: dict[str, str] = {os.path.realpath(args.scenario): "the scenario"}
     for flag, value in (("--out", args.out), ("--log", args.log)):
         if value is None:
             continue
-        if Path(value).is_dir() or not Path(value).parent.resolve().is_dir():
+        if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():
             raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
-        target = Path(value).resolve()
+        target = os.path.realpath(value)  # no error for a loop of links: opening names it
         if target in written:
             raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
         written[target] = flag
     ticks = args.ticks or scenario.simulation.ticks
     final = initial(scenario)
     taken = 0
-    # The trace is written as the run goes and kept nowhere; the events are kept for --log,
-    # and the memory is watched: a run of a billion ticks that logs nothing needs none, one
-    # that logs stops before it is killed.
-    events = []
-    memory = default_memory_mib()
     source = f"help-alliance simulate, seed {args.seed}"
-    print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
+    # Both files are opened before the run, so a target that cannot be written costs no run,
+    # and both are written as the run goes, so a run of any length needs no memory per tick;
+    # either is put in place only once both are whole.
+    with contextlib.ExitStack() as files:
+        trace_out = log_out = None
+        if args.out is not None:
+            trace_out = files.enter_context(Output(args.out, counterexample.MAX_TRACE_BYTES))
+        if args.log is not None:
+            log_out = files.enter_context(Output(args.log, events.MAX_LOG_BYTES))
+            log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
+        print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
 
-    def played() -> Iterator[tuple[Choice, State]]:
-        nonlocal final, taken
-        for tick in run(scenario, args.seed, ticks):
-            if not args.quiet:
-                print("\n".join(timeline(scenario, final, tick)))
-            if args.log is not None:
-                seen = observe(scenario, final, tick.choice, tick.state, tick.sent, motivation=True)
-                events.append((tick.tick, seen))
-            final, taken = tick.state, tick.tick
-            if taken % 4096 == 0 and memory is not None and rss_mib() >= memory:
-                raise UsageError(
-                    f"--ticks {ticks}: stopped at tick {taken}, the run kept for --log has"
-                    f" outgrown the memory ({memory} MiB): expected fewer ticks"
-                )
-            yield tick.choice, tick.state
+        def played() -> Iterator[tuple[Choice, State]]:
+            nonlocal final, taken
+            for tick in run(scenario, args.seed, ticks):
+                if not args.quiet:
+                    print("\n".join(timeline(scenario, final, tick)))
+                if log_out is not None:
+                    seen = observe(scenario, final, tick.choice, tick.state, tick.sent, True)
+                    for line in tick_lines(scenario, tick.tick, seen):
+                        log_out.write(line)
+                final, taken = tick.state, tick.tick
+                yield tick.choice, tick.state
 
-    if args.out is None:
-        collections.deque(played(), maxlen=0)
-    else:
-        trace = trace_to_itf(scenario, initial(scenario), played(), source)
-        trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)  # so replay finds it
-        limit = counterexample.MAX_TRACE_BYTES  # looked up now: a test may lower it
         try:
-            write_text(args.out, trace_text(trace), limit)
-        except TooLarge:
+            if trace_out is None:
+                collections.deque(played(), maxlen=0)
+            else:
+                trace = trace_to_itf(scenario, initial(scenario), played(), source)
+                trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)
+                for piece in trace_text(trace):
+                    trace_out.write(piece)
+            if log_out is not None:
+                log_out.write(end_line(taken))
+        except TooLarge as e:
+            log = args.log is not None and e.target == Path(args.log)
+            what = "the event log for --log" if log else "the trace for --out"
+            reader = "conform" if log else "replay"
             raise UsageError(
-                f"--ticks {ticks}: stopped at tick {taken}, the trace for --out would be larger"
-                f" than {size_text(limit)}, the most replay reads: expected fewer ticks"
+                f"--ticks {ticks}: stopped at tick {taken}, {what} would be larger than"
+                f" {size_text(e.limit)}, the most {reader} reads: expected fewer ticks"
             ) from None
     if args.log is not None:
-        write_text(args.log, "".join(log_lines(scenario, events, taken, source=source)))
         print(f"event log: {args.log} ({taken} ticks)")
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
     if args.out is not None:
@@ -254,13 +278,15 @@ def _check(args: argparse.Namespace) -> int:
         named[scenario.name] = file
     out = Path(args.out)
     _writable_folder(out, "--out")  # now, not after an hour of exploring
+    longest = os.pathconf(out, "PC_NAME_MAX")
     for scenario in scenarios:
         for p in props:
             target = trace_path(out, scenario, p.name)
-            if target.is_dir():
+            found = _in_the_way(target, longest)
+            if found is not None:
                 raise UsageError(
-                    f"--out {out}: expected a file or nothing at {target}, where a counterexample"
-                    f" of {p.name} would go, found a folder"
+                    f"--out {out}: expected a regular file or nothing at {target}, where a"
+                    f" counterexample of {p.name} would go, found {found}"
                 )
     memory = args.max_memory or default_memory_mib()
     bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
@@ -299,6 +325,18 @@ def _writable_folder(folder: Path, flag: str) -> None:
             pass
     except OSError as e:
         raise UsageError(f"{flag} {folder}: cannot write there: {e.strerror or e}") from None
+
+
+def _in_the_way(target: Path, longest: int) -> str | None:
+    """What keeps a counterexample from being written to ``target`` after a long run, if
+    anything: it is looked at before the run, so that no verdict is lost to it."""
+    if len(os.fsencode(target.name)) > longest:
+        return f"a name longer than the {longest} bytes a file name may have here"
+    if target.is_symlink():
+        return "a symbolic link"  # to a pipe, a device or nowhere: written through, not replaced
+    if not target.exists() or target.is_file():
+        return None
+    return "a folder" if target.is_dir() else "a pipe, a device or a socket"
 
 
 MARKS = {HOLDS: "+", VIOLATED: "X", UNKNOWN: "?", "n/a": "-"}
@@ -436,6 +474,9 @@ def main(argv: list[str] | None = None) -> int:
         "conform": _conform,
     }
     stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
+    # SIGTERM (what timeout sends) and SIGHUP end the run as an exception, so every file
+    # being written is left out, as after Ctrl-C, instead of leaving its temporary file.
+    handlers = {sig: signal.signal(sig, _ended) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
         code = commands[args.command](args)
         sys.stdout.flush()
@@ -452,3 +493,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     finally:
         sys.stdout = stdout
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+
+
+def _ended(signum: int, _: object) -> None:
+    print(f"help-alliance: {signal.Signals(signum).name}: stopped", file=sys.stderr)
+    raise SystemExit(128 + signum)

@@ -54,14 +54,16 @@ def portable(scenario_file: str, trace: str | os.PathLike[str]) -> str:
     path = Path(scenario_file).resolve()
     if path.is_relative_to(ROOT):
         return path.relative_to(ROOT).as_posix()
-    return Path(os.path.relpath(path, Path(trace).resolve().parent)).as_posix()
+    return Path(os.path.relpath(path, Path(os.path.realpath(trace)).parent)).as_posix()
 
 
 def locate(scenario_file: str, trace: str) -> str | None:
     """The scenario file that the trace at ``trace`` names: as given when absolute, else
-    relative to the trace's folder, else relative to the repository; None if in neither."""
+    relative to the trace's folder (the link's, then the file's when the trace is reached by
+    a symbolic link), else relative to the repository; None if in neither."""
     given = Path(scenario_file)
-    places = [given] if given.is_absolute() else [Path(trace).parent / given, ROOT / given]
+    folders = (Path(trace).parent, Path(os.path.realpath(trace)).parent, ROOT)
+    places = [given] if given.is_absolute() else [folder / given for folder in folders]
     for place in places:
         try:
             if place.exists():

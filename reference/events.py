@@ -678,6 +678,15 @@ def log_lines(
     """The lines of a log: the header, the events of every tick in order, the end."""
     out = [dumps(header(scenario, complete, gaps, source))]
     for tick, events in ticks:
-        out.extend(dumps(event_to_json(scenario, tick, e)) for e in events)
-    out.append(dumps({"tick": end, "kind": "end"}))
+        out.extend(tick_lines(scenario, tick, events))
+    out.append(end_line(end))
     return out
+
+
+def tick_lines(scenario: Scenario, tick: int, events: Iterable[Event]) -> list[str]:
+    """The lines of the events of one tick, for a writer that writes a log as it goes."""
+    return [dumps(event_to_json(scenario, tick, e)) for e in events]
+
+
+def end_line(end: int) -> str:
+    return dumps({"tick": end, "kind": "end"})

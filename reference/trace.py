@@ -241,62 +241,77 @@ def trace_text(trace: dict[str, Any]) -> Iterator[str]:
 
 
 class TooLarge(ValueError):
-    """Text longer than the limit it was written under (:func:`write_text`)."""
+    """Text longer than the limit it was written under (:class:`Output`)."""
 
     def __init__(self, target: Path, limit: int) -> None:
         super().__init__(f"{target}: expected at most {limit} bytes, found more")
+        self.target = target
         self.limit = limit
+
+
+class Output:
+    """A file written piece by piece and put in place whole, or not at all.
+
+    Opening tries the target at once, before any work. The text goes into a temporary file
+    in the target's folder, renamed into place when the ``with`` block ends without an
+    error, so a reader never sees half a file and a run that fails (an error, Ctrl-C,
+    SIGTERM, :class:`TooLarge`) leaves none and the old file as it was. A target that exists
+    and is not a regular file (``/dev/null``, a pipe), or is a symbolic link, is written
+    through, never replaced: a link stays a link and ``/dev/stdout`` stays the caller's
+    stream. Text of more than ``limit`` bytes raises :class:`TooLarge` before the piece that
+    passes it is written. An error of the file names the target, not the temporary file."""
+
+    def __init__(self, path: str | os.PathLike[str], limit: int | None = None) -> None:
+        self.target = Path(path)
+        self.limit = limit
+        self.size = 0
+        self._tmp: str | None = None
+        through = self.target.is_symlink() or (self.target.exists() and not self.target.is_file())
+        with _naming(self.target):
+            if through:
+                fd = os.open(self.target, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+            else:
+                # A short name of its own: the target's name may already be as long as a
+                # name can be.
+                folder = self.target.parent or Path(".")
+                fd, self._tmp = tempfile.mkstemp(dir=folder, prefix=".help-alliance-")
+            self._file = os.fdopen(fd, "wb")
+
+    def write(self, text: str) -> None:
+        data = text.encode("utf-8")
+        self.size += len(data)
+        if self.limit is not None and self.size > self.limit:
+            raise TooLarge(self.target, self.limit)
+        with _naming(self.target):
+            self._file.write(data)
+
+    def __enter__(self) -> Output:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *_: object) -> None:
+        tmp = self._tmp
+        try:
+            with _naming(self.target):  # the flush at close names no file
+                self._file.close()
+            if tmp is not None and kind is None:
+                with _naming(self.target):
+                    umask = os.umask(0)
+                    os.umask(umask)
+                    os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not 0600
+                    os.replace(tmp, self.target)
+        finally:
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
 
 
 def write_text(
     path: str | os.PathLike[str], text: str | Iterable[str], limit: int | None = None
 ) -> None:
-    """Write ``text``, a string or its pieces as they are made, all at once: into a temporary
-    file in the target's folder, renamed into place at the end, so a reader never sees half a
-    file and a write that fails (an error, Ctrl-C, :class:`TooLarge`) leaves none.
-
-    A target that exists and is not a regular file (``/dev/null``, a pipe) is written into,
-    never replaced. Text of more than ``limit`` bytes raises :class:`TooLarge` before the
-    piece that passes it is written. An error of the file names the target, not the
-    temporary file; an error of making the pieces passes as it is."""
-    target = Path(path)
-    pieces = [text] if isinstance(text, str) else text
-    if target.exists() and not target.is_file():
-        with _naming(target):
-            fd = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-        _pour(fd, pieces, limit, target)
-        return
-    with _naming(target):
-        fd, tmp = tempfile.mkstemp(dir=target.parent or Path("."), prefix=f".{target.name}.")
-    try:
-        _pour(fd, pieces, limit, target)
-        with _naming(target):
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not mkstemp's 0600
-            os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _pour(fd: int, pieces: Iterable[str], limit: int | None, target: Path) -> None:
-    # Only the file's own errors are named as the target's: one of making a piece (a print
-    # of the timeline into a full disk) is not the trace's.
-    with _naming(target):
-        f = os.fdopen(fd, "wb")
-    size = 0
-    try:
-        for piece in pieces:
-            data = piece.encode("utf-8")
-            size += len(data)
-            if limit is not None and size > limit:
-                raise TooLarge(target, limit)
-            with _naming(target):
-                f.write(data)
-    finally:
-        with _naming(target):  # the flush at close names no file
-            f.close()
+    """Write ``text``, a string or its pieces as they are made, as :class:`Output` does. An
+    error of making the pieces passes as it is, and leaves no file."""
+    with Output(path, limit) as out:
+        for piece in [text] if isinstance(text, str) else text:
+            out.write(piece)
 
 
 @contextmanager

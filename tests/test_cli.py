@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from model_check import counterexample
 from model_check.cli import main
+from model_check.counterexample import trace_path
+from reference import events
+from reference.scenario import load_scenario
 
 from .conftest import STANDARD, cli
 
@@ -123,7 +130,7 @@ def test_a_folder_where_a_counterexample_goes_is_refused_before_exploring(tmp_pa
     taken.mkdir()
     done = cli("check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--json")
     assert done.returncode == 2
-    assert f"--out {tmp_path}: expected a file or nothing at {taken}" in done.stderr
+    assert f"--out {tmp_path}: expected a regular file or nothing at {taken}" in done.stderr
     assert "counterexample of mission-completes would go, found a folder" in done.stderr
     assert done.stdout == ""
 
@@ -217,3 +224,130 @@ def test_a_trace_larger_than_replay_reads_is_refused_not_written(
         f" larger than {size - 1} bytes, the most replay reads: expected fewer ticks\n"
     )
     assert sorted(tmp_path.iterdir()) == [first, out]
+
+
+def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/simulation.md section 4: the log is written as the run goes, under the limit the
+    oracle reads (MAX_LOG_BYTES, spec/event-log.md section 5); past it the run stops, exit
+    2, and neither file is put in place: an old trace at --out stays as it was."""
+    log = tmp_path / "first.jsonl"
+    assert main(["simulate", TWO, "--quiet", "--log", str(log)]) == 0
+    size = log.stat().st_size
+    out = tmp_path / "t.itf.json"
+    out.write_text("old")
+    monkeypatch.setattr(events, "MAX_LOG_BYTES", size - 1)
+    capsys.readouterr()
+    refused = tmp_path / "refused.jsonl"
+    assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 2
+    assert capsys.readouterr().err.startswith(
+        "help-alliance: error: --ticks 200: stopped at tick 14, the event log for --log would"
+        f" be larger than {size - 1} bytes, the most conform reads: expected fewer ticks"
+    )
+    assert sorted(tmp_path.iterdir()) == [log, out]
+    assert out.read_text() == "old"
+    monkeypatch.setattr(events, "MAX_LOG_BYTES", size)
+    assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 0
+    assert refused.read_bytes() == log.read_bytes()
+
+
+def test_a_symbolic_link_is_written_through_not_replaced(tmp_path: Path) -> None:
+    """spec/simulation.md section 1: --out naming a link writes the file the link leads to
+    and leaves the link (so /dev/stdout stays the caller's stream); the trace replays by
+    either name."""
+    (tmp_path / "far").mkdir()
+    link = tmp_path / "t.itf.json"
+    link.symlink_to(Path("far") / "real.itf.json")
+    done = cli("simulate", TWO, "--quiet", "--out", str(link))
+    assert done.returncode == 0, done.stderr
+    assert link.is_symlink()
+    assert (tmp_path / "far" / "real.itf.json").stat().st_size > 0
+    for name in (link, tmp_path / "far" / "real.itf.json"):
+        assert cli("replay", str(name), "--quiet").returncode == 0
+    redirected = tmp_path / "stdout.txt"
+    with redirected.open("w") as f:
+        piped = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "model_check",
+                "simulate",
+                TWO,
+                "--quiet",
+                "--out",
+                "/dev/stdout",
+            ],
+            stdout=f,
+            stderr=subprocess.PIPE,
+            text=True,
+            check=False,
+        )
+    assert piped.returncode == 0, piped.stderr
+    assert Path("/dev/stdout").is_symlink() or not Path("/dev/stdout").is_file()
+    assert '"#meta"' in redirected.read_text()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "link", "long"])
+def test_what_keeps_a_counterexample_out_is_refused_before_exploring(
+    kind: str, tmp_path: Path
+) -> None:
+    """spec/checking.md section 5: a pipe, a link or a name too long where a counterexample
+    would go is refused before the run (a pipe would block the run at its end, a link to
+    /dev/full lose its verdicts), with the flag, the place and what was found."""
+    scenario = load_scenario(TWO)
+    if kind == "long":
+        scenario = dataclasses.replace(scenario, name="x" * 210)
+        file = tmp_path / "long.yaml"
+        file.write_text(Path(TWO).read_text().replace(load_scenario(TWO).name, scenario.name))
+    else:
+        file = Path(TWO)
+    out = tmp_path / "out"
+    out.mkdir()
+    target = trace_path(out, dataclasses.replace(scenario, mutant="no-help"), "no-deadlock")
+    if kind == "fifo":
+        os.mkfifo(target)
+    elif kind == "link":
+        target.symlink_to("/dev/full")
+    done = cli("check", str(file), "--mutant", "no-help", "--out", str(out), "--json")
+    assert done.returncode == 2, done.stderr
+    found = {
+        "fifo": "found a pipe, a device or a socket",
+        "link": "found a symbolic link",
+        "long": "found a name longer than the 255 bytes a file name may have here",
+    }[kind]
+    assert f"--out {out}: expected a regular file or nothing at " in done.stderr
+    assert found in done.stderr
+    assert done.stdout == ""
+
+
+def test_sigterm_leaves_no_temporary_file(tmp_path: Path) -> None:
+    """spec/simulation.md section 1: SIGTERM (what ``timeout`` sends) ends a run as Ctrl-C
+    does: no temporary file is left beside the target, and the exit is 128 + 15."""
+    crash = str(STANDARD[0].parent / "two-robots-one-heavy-crash.yaml")
+    out = tmp_path / "t.itf.json"
+    args = ["simulate", crash, "--ticks", "10000000", "--quiet", "--out", str(out)]
+    running = subprocess.Popen([sys.executable, "-m", "model_check", *args])
+    for _ in range(600):  # until the temporary file is there: the run has begun
+        if any(tmp_path.iterdir()):
+            break
+        time.sleep(0.05)
+    running.send_signal(signal.SIGTERM)
+    assert running.wait(timeout=60) == 128 + signal.SIGTERM
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("simulate", "--ticks", "0"), "help-alliance simulate: error: argument --ticks:"),
+        (("simulate", "--seed", "-1"), "argument --seed: expected a number >= 0, found -1"),
+        (("check", "--max-seconds", "nan"), "help-alliance check: error: argument"),
+    ],
+)
+def test_a_bad_flag_is_told_in_one_line(args: tuple[str, ...], message: str) -> None:
+    """README, "Command line": a bad flag is bad input like any other: one line, exit 2."""
+    done = cli(*args)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1
+    assert message in done.stderr
