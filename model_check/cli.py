@@ -295,6 +295,8 @@ def _check(args: argparse.Namespace) -> int:
     statuses: list[str] = []
     for file, scenario in zip(files, scenarios, strict=True):
         graph, verdicts = check(scenario, props, bounds, watch)
+        # Files first: a standard output that fails (a full disk) loses no counterexample.
+        recorded = [_record(file, scenario, graph, v, out) for v in verdicts]
         how = "exhaustive" if graph.complete else f"stopped: {graph.stopped}"
         if not args.json:
             print(
@@ -302,10 +304,11 @@ def _check(args: argparse.Namespace) -> int:
                 f"{graph.states} states, {graph.transitions} transitions, "
                 f"{graph.seconds:.1f} s, {how}, hash-collision odds {graph.collision_odds:.0e}"
             )
-        for v in verdicts:
+        for v, (row, states, steps) in zip(verdicts, recorded, strict=True):
             statuses.append(v.status)
-            row = _report(args, file, scenario, graph, v, out)
             rows.append(row)
+            if not args.json:
+                _report(args, scenario, v, row, states, steps)
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
@@ -361,9 +364,10 @@ def _summary(rows: list[dict[str, object]], props: list[Property]) -> list[str]:
     return lines
 
 
-def _report(
-    args: argparse.Namespace, file: str, scenario: Scenario, graph: Graph, v: Verdict, out: Path
-) -> dict[str, object]:
+def _record(
+    file: str, scenario: Scenario, graph: Graph, v: Verdict, out: Path
+) -> tuple[dict[str, object], list[State], list[Choice]]:
+    """The verdict's row, with its counterexample written to ``out`` (and its run)."""
     row: dict[str, object] = {
         "scenario": scenario.name,
         "mutant": scenario.mutant,
@@ -377,23 +381,33 @@ def _report(
         "exhaustive": graph.complete,
         "collision_odds": graph.collision_odds,
     }
-    if v.status == VIOLATED and v.counterexample is not None:
-        path = trace_path(out, scenario, v.prop.name)
-        states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
-        loop = v.counterexample.loop
-        row["counterexample"] = str(path)
-        row["steps"] = len(steps) + (1 if loop is not None else 0)
-        row["loop"] = loop
-    if not args.json:
-        mark = {HOLDS: "holds", VIOLATED: "VIOLATED", UNKNOWN: "unknown"}.get(v.status, v.status)
-        print(f"  {v.prop.name:36} {v.prop.kind:11} {mark:9} {v.detail}")
-        if "counterexample" in row:
-            lasso = "" if row["loop"] is None else f", loops back to state {row['loop']}"
-            print(f"    counterexample: {row['counterexample']} ({row['steps']} steps{lasso})")
-            if not args.quiet:
-                for line in print_path(scenario, states, steps):
-                    print("    " + line)
-    return row
+    if v.status != VIOLATED or v.counterexample is None:
+        return row, [], []
+    path = trace_path(out, scenario, v.prop.name)
+    states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
+    loop = v.counterexample.loop
+    row["counterexample"] = str(path)
+    row["steps"] = len(steps) + (1 if loop is not None else 0)
+    row["loop"] = loop
+    return row, states, steps
+
+
+def _report(
+    args: argparse.Namespace,
+    scenario: Scenario,
+    v: Verdict,
+    row: dict[str, object],
+    states: list[State],
+    steps: list[Choice],
+) -> None:
+    mark = {HOLDS: "holds", VIOLATED: "VIOLATED", UNKNOWN: "unknown"}.get(v.status, v.status)
+    print(f"  {v.prop.name:36} {v.prop.kind:11} {mark:9} {v.detail}")
+    if "counterexample" in row:
+        lasso = "" if row["loop"] is None else f", loops back to state {row['loop']}"
+        print(f"    counterexample: {row['counterexample']} ({row['steps']} steps{lasso})")
+        if not args.quiet:
+            for line in print_path(scenario, states, steps):
+                print("    " + line)
 
 
 def _replay(args: argparse.Namespace) -> int:

@@ -91,6 +91,7 @@ def test_an_incomplete_mission_exits_1() -> None:
 
 
 TWO = str(STANDARD[0].parent / "two-robots-one-heavy.yaml")
+TRACES = Path(__file__).resolve().parent.parent / "traces"
 
 
 @pytest.mark.parametrize(
@@ -351,3 +352,22 @@ def test_a_bad_flag_is_told_in_one_line(args: tuple[str, ...], message: str) -> 
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1
     assert message in done.stderr
+
+
+def test_a_failing_standard_output_loses_no_counterexample(tmp_path: Path) -> None:
+    """spec/checking.md section 5: counterexamples are written before the verdicts are
+    printed, so a standard output that fails (a full disk) costs the table, not the files."""
+    command = ["check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--quiet"]
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(
+            [sys.executable, "-m", "model_check", *command],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            check=False,
+        )
+    assert done.returncode == 2
+    assert done.stderr == "help-alliance: error: the standard output: No space left on device\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        p.name for p in (TRACES).glob("two-robots-one-heavy.*.no-help.itf.json")
+    )
