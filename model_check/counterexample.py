@@ -254,7 +254,7 @@ def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:
     states, records = run.states, trace["states"]
     start = initial(scenario)
     if states[0] != start:
-        differ = _differences(state_to_itf(scenario, start, 0), records[0], "states[0]")
+        differ = _differences(scenario, start, records, 0)
         return [f"state 0 is not the initial state of the scenario: {differ}"]
     for t, choice in enumerate(run.steps, 1):
         if choice not in choices(scenario, states[t - 1]):
@@ -262,14 +262,16 @@ def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:
             return [f"step {t}: the environment has no such choice in state {t - 1}: {why}"]
         reached = step(scenario, states[t - 1], choice)
         if reached != states[t]:
-            differ = _differences(state_to_itf(scenario, reached, t), records[t])
+            differ = _differences(scenario, reached, records, t)
             return [f"step {t}: the model reaches another state {t}: {differ}"]
     if run.loop is not None and run.back is not None:
         if run.back not in choices(scenario, states[-1]):
             why = no_such_choice(scenario, states[-1], run.back, "#meta.loop-choice")
             return [f"loop: the environment has no such choice in the last state: {why}"]
-        if step(scenario, states[-1], run.back) != states[run.loop]:
-            return [f"loop: the last state does not lead back to state {run.loop}"]
+        back = step(scenario, states[-1], run.back)
+        if back != states[run.loop]:
+            differ = _differences(scenario, back, records, run.loop)
+            return [f"loop: the last state does not lead back to state {run.loop}: {differ}"]
     return []
 
 
@@ -290,58 +292,75 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
                 )
     faults = dict(opts.faults)
     found = dict(opts.found)
-    copies = {idx: (can_hold, can_lose) for idx, can_hold, can_lose in opts.copies}
+    deliverable = [x for x, _, _ in opts.copies]
+    losable = [x for x, _, can_lose in opts.copies if can_lose]
+    spent = "" if opts.losses_left else ": no loss is left in the budget"
     items = (
-        ("faults", faults, "a fault that may fire in this tick"),
-        ("found", found, "a robot whose search may end in this tick"),
-        ("deliver", copies, "a copy in flight that may be delivered in this tick"),
-        ("lose", copies, "a copy in flight that may be lost in this tick"),
+        ("faults", list(faults), "a fault that may fire in this tick", ""),
+        ("found", list(found), "a robot whose search may end in this tick", ""),
+        ("deliver", deliverable, "a copy in flight that may be delivered in this tick", ""),
+        ("lose", losable, "a copy in flight that may be lost in this tick", spent),
     )
-    for name, allowed, what in items:
+    for name, allowed, what, why_none in items:
         for k, x in enumerate(getattr(choice, name)):
             if x not in allowed:
-                return f"{where}.{name}[{k}]: expected {what} ({_listed(allowed)}), found {x}"
-    for name, forced in (("faults", faults), ("found", found)):
+                listed = f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
+                return f"{where}.{name}[{k}]: expected {what} ({listed}{why_none}), found {x}"
+    musts = (
+        ("faults", faults, "fault {} in it (it is forced in this tick)"),
+        ("found", found, "robot {} in it (its search must end in this tick)"),
+    )
+    for name, forced, what in musts:
         for x, must in forced.items():
             if must and x not in getattr(choice, name):
-                return (
-                    f"{where}.{name}: expected {x} in it (it is forced in this tick), found it out"
-                )
+                return f"{where}.{name}: expected {what.format(x)}, found it missing"
     for k, x in enumerate(choice.lose):
         if x in choice.deliver:
             return f"{where}.lose[{k}]: expected a copy not delivered too, found {x}, in deliver"
     if len(choice.lose) > opts.losses_left:
         return (
-            f"{where}.lose: expected at most {opts.losses_left} copies lost (what is left"
-            f" of the loss budget), found {len(choice.lose)}"
+            f"{where}.lose: expected at most {_count(opts.losses_left, 'copy', 'copies')} lost"
+            f" (what is left of the loss budget), found {len(choice.lose)}"
         )
-    for x, (can_hold, _) in copies.items():
+    for x, can_hold, can_lose in opts.copies:
         if not can_hold and x not in choice.deliver and x not in choice.lose:
-            return (
-                f"{where}: expected copy {x} delivered or lost (it is at its delay bound),"
-                " found it held"
-            )
-    return f"{where}: expected one of the {len(choices(scenario, state))} choices, found another"
+            fates = "delivered or lost" if can_lose else "delivered"
+            return f"{where}: expected copy {x} {fates} (it is at its delay bound), found it held"
+    listed = _count(len(choices(scenario, state)), "choice", "choices")
+    return f"{where}: expected a choice of that state ({listed} in all), found another"
 
 
-def _listed(allowed: dict[int, Any]) -> str:
-    return f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
+def _count(n: int, one: str, many: str) -> str:
+    return f"{n} {one if n == 1 else many}"
 
 
-def _differences(model: Any, recorded: Any, where: str = "") -> str:
-    """The first few fields where the model's state and the recorded one differ."""
+MAX_DIFFERENCES = 3
+"""A divergence names this many differing fields at most, so its message stays one short line."""
+
+
+def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -> str:
+    """The first few fields of the recorded ``records[t]`` that differ from the model's state
+    ``model``, each by its full field path in the trace (``states[t]....``) with both values:
+    lists of equal length item by item, so one changed item is named alone."""
     found: list[str] = []
 
     def walk(a: Any, b: Any, path: str) -> None:
-        if len(found) >= 3:
+        if len(found) >= MAX_DIFFERENCES:
             return
         if isinstance(a, dict) and isinstance(b, dict):
             for key in a:
                 if key in ("doing", "phase_name", "#meta"):
                     continue  # labels for readers, not state
-                walk(a[key], b.get(key), f"{path}.{key}" if path else key)
+                walk(a[key], b.get(key), f"{path}.{key}")
+        elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+            for k, (x, y) in enumerate(zip(a, b, strict=True)):
+                walk(x, y, f"{path}[{k}]")
+        elif isinstance(a, list) and isinstance(b, list):
+            # Both lists whole would make a line of thousands of characters (a channel).
+            had = _count(len(b), "item", "items")
+            found.append(f"{path} has {had} in the trace, {len(a)} in the model")
         elif a != b:
             found.append(f"{path} is {json.dumps(b)} in the trace, {json.dumps(a)} in the model")
 
-    walk(model, recorded, where)
+    walk(state_to_itf(scenario, model, t), records[t], f"states[{t}]")
     return "; ".join(found) or "they differ"

@@ -39,7 +39,7 @@ from model_check.counterexample import (
 from model_check.explore import Bounds
 from model_check.properties import CATALOGUE
 from model_check.strategies import runs, scenarios
-from reference.model import MUTANTS, Choice, choices, initial
+from reference.model import MUTANTS, Choice, choices, initial, step
 from reference.scenario import load_scenario
 
 from .conftest import cli
@@ -361,7 +361,9 @@ def test_replay_names_the_first_divergence(tmp_path: Path) -> None:
     edited.write_text(json.dumps(trace))
     done = cli("replay", str(edited), "--quiet")
     assert done.returncode == 1
-    assert f"step 2: the model reaches another state 2: boxes.{box}.remaining" in done.stdout
+    assert f"step 2: the model reaches another state 2: states[2].boxes.{box}.remaining" in (
+        done.stdout
+    )
     assert cli("replay", str(kept), "--quiet").returncode == 0
 
 
@@ -660,6 +662,23 @@ def test_an_impossible_choice_is_named_by_its_field(data: st.DataObject) -> None
     why = counterexample.no_such_choice(scenario, state, choice, "states[1].#meta.choice")
     assert why.startswith("states[1].#meta.choice")
     assert "found another" not in why
+    if not state.losses_left:  # no copy may be lost: none is offered as one
+        assert "lost in this tick (one of" not in why
+        assert "delivered or lost" not in why
+
+
+def test_a_choice_over_the_loss_budget_counts_in_the_singular() -> None:
+    """spec/checking.md section 5 (replay): with one loss left, two copies lost is one too
+    many, said as "at most 1 copy"."""
+    scenario = load_scenario(SCENARIOS / "two-robots-one-heavy-lossy.yaml")
+    state = initial(scenario)
+    while len(state.channel) < 2:  # the first choice delivers every copy and loses none
+        state = step(scenario, state, choices(scenario, state)[0])
+    assert state.losses_left == 1
+    why = counterexample.no_such_choice(scenario, state, Choice(lose=(0, 1)), "states[4].c")
+    assert why == (
+        "states[4].c.lose: expected at most 1 copy lost (what is left of the loss budget), found 2"
+    )
 
 
 @pytest.mark.parametrize(
@@ -673,35 +692,75 @@ def test_an_impossible_choice_is_named_by_its_field(data: st.DataObject) -> None
         ),
         (
             lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[1, 0]),
+            "step 4: the environment has no such choice in state 3: "
             "states[4].#meta.choice.deliver[1]: expected indices in increasing order without"
             " repeats, found 0 after 1",
         ),
         (
             lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[0], lose=[1]),
-            "states[4].#meta.choice.lose: expected at most 0 copies lost (what is left of the"
-            " loss budget), found 1",
+            "step 4: the environment has no such choice in state 3: "
+            "states[4].#meta.choice.lose[0]: expected a copy in flight that may be lost in this"
+            " tick (there is none: no loss is left in the budget), found 1",
+        ),
+        (
+            lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[0]),
+            "step 4: the environment has no such choice in state 3: "
+            "states[4].#meta.choice: expected copy 1 delivered (it is at its delay bound), found"
+            " it held",
         ),
         (
             lambda t: t["states"][4]["#meta"]["choice"].update(found=[1]),
-            "states[4].#meta.choice.found: expected 0 in it (it is forced in this tick), found"
-            " it out",
+            "step 4: the environment has no such choice in state 3: "
+            "states[4].#meta.choice.found: expected robot 0 in it (its search must end in this"
+            " tick), found it missing",
         ),
         (
             lambda t: t["states"][0]["boxes"]["b0"].update(remaining=-1),
             "state 0 is not the initial state of the scenario: states[0].boxes.b0.remaining is"
             " -1 in the trace, 3 in the model",
         ),
+        (
+            lambda t: t["states"][3]["boxes"]["b0"].update(remaining=0),
+            "step 3: the model reaches another state 3: states[3].boxes.b0.remaining is 0 in"
+            " the trace, 3 in the model",
+        ),
+        (
+            lambda t: t["states"][3]["channel"][0].update(age=1),
+            "step 3: the model reaches another state 3: states[3].channel[0].age is 1 in the"
+            " trace, 0 in the model",
+        ),
+        (
+            lambda t: t["states"][3]["robots"]["r0"]["m"].__setitem__(1, 99),
+            "step 3: the model reaches another state 3: states[3].robots.r0.m[1] is 99 in the"
+            " trace, 0 in the model",
+        ),
+        (  # four fields differ: the first three are named
+            lambda t: t["states"][3]["robots"]["r1"].update(m=[7, 7, 7], strength=1),
+            "step 3: the model reaches another state 3: states[3].robots.r1.strength is 1 in"
+            " the trace, 2 in the model; states[3].robots.r1.m[0] is 7 in the trace, 6 in the"
+            " model; states[3].robots.r1.m[1] is 7 in the trace, 0 in the model",
+        ),
+        (
+            lambda t: t["states"][3]["channel"].pop(),
+            "step 3: the model reaches another state 3: states[3].channel has 1 item in the"
+            " trace, 2 in the model",
+        ),
+        (
+            lambda t: t.update(loop=23),
+            "loop: the last state does not lead back to state 23: states[23].robots.r0"
+            ".active_age is 20 in the trace, 21 in the model; states[23].robots.r0.send_age is 1"
+            " in the trace, 0 in the model",
+        ),
     ],
 )
-def test_replay_names_the_field_of_an_impossible_start(
-    edit: Any, message: str, tmp_path: Path
-) -> None:
-    """spec/checking.md section 5 (replay): a choice the environment does not have, or a
-    first state that is not the initial one, diverges (exit 1) naming the field."""
+def test_replay_names_the_field_of_a_divergence(edit: Any, message: str, tmp_path: Path) -> None:
+    """spec/checking.md section 5 (replay): a choice the environment does not have, a state
+    the model does not reach (state 0 included) or a loop that does not close diverges
+    (exit 1) in one short line naming the fields by their full paths in the trace."""
     trace = json.loads(LASSO.read_text())
     edit(trace)
     edited = tmp_path / "edited.itf.json"
     edited.write_text(json.dumps(trace))
     done = cli("replay", str(edited), "--quiet")
     assert done.returncode == 1
-    assert message in done.stdout
+    assert done.stdout == f"{edited}: diverges: {message}\n"
