@@ -121,7 +121,8 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
     """Read a trace and the scenario (and mutant) it names, or ``scenario_file``."""
     trace = read_trace(path)
     try:
-        source = scenario_file or _meta_text(trace, "scenario-file")
+        # An empty --scenario is a path that names no file, refused as such, not left out.
+        source = scenario_file if scenario_file is not None else _meta_text(trace, "scenario-file")
         if source is None:
             raise Invalid(
                 "#meta.scenario-file: expected the scenario of the trace (or give --scenario),"
@@ -132,8 +133,13 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
             raise Invalid(f"#meta.mutant: expected a known mutant, found {describe(mutant)}")
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
-    found = scenario_file or locate(source, path)
+    found = scenario_file if scenario_file is not None else locate(source, path)
     if found is None:
+        if Path(source).is_absolute():
+            raise TraceError(
+                f"{path}: #meta.scenario-file: expected a scenario file (or give --scenario),"
+                f" found {source!r}, which does not exist"
+            )
         raise TraceError(
             f"{path}: #meta.scenario-file: expected a scenario file, relative to the trace's"
             f" folder or to the repository (or give --scenario), found {source!r}, in neither"

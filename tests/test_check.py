@@ -553,6 +553,11 @@ R1 = ("states", 2, "robots", "r1")
             "/" + "x" * 5000 + ": cannot read the scenario: File name too long",
         ),
         (
+            _edit(_set("#meta", "scenario-file", to="/nonexistent/x.yaml")),
+            "#meta.scenario-file: expected a scenario file (or give --scenario), found"
+            " '/nonexistent/x.yaml', which does not exist",
+        ),
+        (
             _edit(_set("#meta", "scenario", to="two-robots-one-heavy")),
             "#meta.scenario: the trace "
             "is of 'two-robots-one-heavy', but the scenario given is 'two-robots-two-heavy'",
@@ -586,6 +591,15 @@ def test_a_bad_trace_is_refused_in_one_line(text: str, message: str, tmp_path: P
     assert err.count("\n") == 1
     assert err.startswith(f"help-alliance: error: {tmp_path / 't.itf.json'}")
     assert message in err, err
+
+
+def test_an_empty_scenario_option_names_no_file() -> None:
+    """spec/checking.md section 5 (replay): ``--scenario ''`` is a path like any other, one
+    that names no file, so replay refuses it (exit 2) instead of loading the trace's own."""
+    code, err = _main("replay", str(SHORT), "--scenario", "", "--quiet")
+    assert code == 2
+    assert err.startswith(f"help-alliance: error: {SHORT}: its scenario does not load: ")
+    assert "cannot read the scenario: no such file" in err
 
 
 def test_a_bad_trace_stops_replay_and_conform_without_a_traceback(tmp_path: Path) -> None:
