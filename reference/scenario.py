@@ -240,6 +240,8 @@ def open_input(
 
 def cannot_read(name: str, what: str, exc: OSError | ValueError) -> str:
     """Why the input file ``name`` cannot be opened or read, in one line."""
+    if not name:
+        return f"'': cannot read {what}: expected a file name, found an empty one"
     if isinstance(exc, FileNotFoundError):
         return f"{name}: cannot read {what}: no such file"
     if isinstance(exc, IsADirectoryError):

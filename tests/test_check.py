@@ -599,7 +599,7 @@ def test_an_empty_scenario_option_names_no_file() -> None:
     code, err = _main("replay", str(SHORT), "--scenario", "", "--quiet")
     assert code == 2
     assert err.startswith(f"help-alliance: error: {SHORT}: its scenario does not load: ")
-    assert "cannot read the scenario: no such file" in err
+    assert "'': cannot read the scenario: expected a file name, found an empty one" in err
 
 
 def test_a_bad_trace_stops_replay_and_conform_without_a_traceback(tmp_path: Path) -> None:
