@@ -16,6 +16,7 @@ import dataclasses
 import json
 import os
 import signal
+import stat
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -165,13 +166,20 @@ def _add_bounds(command: argparse.ArgumentParser, states: str) -> None:
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    written: dict[str, str] = {os.path.realpath(args.scenario): "the scenario"}
+    # Files are told apart by what they are (device and inode, through links and hard
+    # links), so no output replaces the scenario, the other output or the standard output,
+    # where the timeline and the outcome go.
+    written = {_identity(args.scenario): "the scenario"}
+    with contextlib.suppress(OSError):  # no standard output to tell apart
+        shown = os.fstat(1)
+        if stat.S_ISREG(shown.st_mode) or stat.S_ISFIFO(shown.st_mode):  # not /dev/null
+            written[shown.st_dev, shown.st_ino] = "the standard output"
     for flag, value in (("--out", args.out), ("--log", args.log)):
         if value is None:
             continue
         if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():
             raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
-        target = os.path.realpath(value)  # no error for a loop of links: opening names it
+        target = _identity(value)
         if target in written:
             raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
         written[target] = flag
@@ -181,13 +189,16 @@ def _simulate(args: argparse.Namespace) -> int:
     source = f"help-alliance simulate, seed {args.seed}"
     # Both files are opened before the run, so a target that cannot be written costs no run,
     # and both are written as the run goes, so a run of any length needs no memory per tick;
-    # either is put in place only once both are whole.
-    with contextlib.ExitStack() as files:
+    # both are finished before either is put in place.
+    outputs: list[Output] = []
+    try:
         trace_out = log_out = None
         if args.out is not None:
-            trace_out = files.enter_context(Output(args.out, counterexample.MAX_TRACE_BYTES))
+            trace_out = Output(args.out, counterexample.MAX_TRACE_BYTES)
+            outputs.append(trace_out)
         if args.log is not None:
-            log_out = files.enter_context(Output(args.log, events.MAX_LOG_BYTES))
+            log_out = Output(args.log, events.MAX_LOG_BYTES)
+            outputs.append(log_out)
             log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
         print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
 
@@ -203,24 +214,30 @@ def _simulate(args: argparse.Namespace) -> int:
                 final, taken = tick.state, tick.tick
                 yield tick.choice, tick.state
 
-        try:
-            if trace_out is None:
-                collections.deque(played(), maxlen=0)
-            else:
-                trace = trace_to_itf(scenario, initial(scenario), played(), source)
-                trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)
-                for piece in trace_text(trace):
-                    trace_out.write(piece)
-            if log_out is not None:
-                log_out.write(end_line(taken))
-        except TooLarge as e:
-            log = args.log is not None and e.target == Path(args.log)
-            what = "the event log for --log" if log else "the trace for --out"
-            reader = "conform" if log else "replay"
-            raise UsageError(
-                f"--ticks {ticks}: stopped at tick {taken}, {what} would be larger than"
-                f" {size_text(e.limit)}, the most {reader} reads: expected fewer ticks"
-            ) from None
+        if trace_out is None:
+            collections.deque(played(), maxlen=0)
+        else:
+            trace = trace_to_itf(scenario, initial(scenario), played(), source)
+            trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)
+            for piece in trace_text(trace):
+                trace_out.write(piece)
+        if log_out is not None:
+            log_out.write(end_line(taken))
+        for output in outputs:
+            output.finish()
+        for output in outputs:
+            output.place()
+    except TooLarge as e:
+        log = args.log is not None and e.target == Path(args.log)
+        what = "the event log for --log" if log else "the trace for --out"
+        reader = "conform" if log else "replay"
+        raise UsageError(
+            f"--ticks {ticks}: stopped at tick {taken}, {what} would be larger than"
+            f" {size_text(e.limit)}, the most {reader} reads: expected fewer ticks"
+        ) from None
+    finally:
+        for output in outputs:
+            output.discard()
     if args.log is not None:
         print(f"event log: {args.log} ({taken} ticks)")
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
@@ -231,6 +248,15 @@ def _simulate(args: argparse.Namespace) -> int:
         return 0
     print(f"mission not complete after {taken} ticks; boxes left: {', '.join(left)}")
     return 1
+
+
+def _identity(path: str) -> tuple[int, int] | str:
+    """What a path names: its device and inode when it exists, else its real path."""
+    try:
+        info = os.stat(path)
+    except OSError:  # nothing there yet (or a loop of links: opening it names that)
+        return os.path.realpath(path)
+    return info.st_dev, info.st_ino
 
 
 def _progress(graph: Graph, queue: int) -> None:
@@ -277,8 +303,10 @@ def _check(args: argparse.Namespace) -> int:
             )
         named[scenario.name] = file
     out = Path(args.out)
-    _writable_folder(out, "--out")  # now, not after an hour of exploring
-    longest = os.pathconf(out, "PC_NAME_MAX")
+    # All of it now, not after an hour of exploring; the folder is made last, so that a
+    # refusal leaves none behind.
+    there = next(p for p in (out, *out.absolute().parents) if p.is_dir())
+    longest = os.pathconf(there, "PC_NAME_MAX")
     for scenario in scenarios:
         for p in props:
             target = trace_path(out, scenario, p.name)
@@ -288,6 +316,7 @@ def _check(args: argparse.Namespace) -> int:
                     f"--out {out}: expected a regular file or nothing at {target}, where a"
                     f" counterexample of {p.name} would go, found {found}"
                 )
+    _writable_folder(out, "--out")
     memory = args.max_memory or default_memory_mib()
     bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
@@ -313,6 +342,12 @@ def _check(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=1))
     else:
         print("\n".join(_summary(rows, props)))
+    unwritten = [str(row["unwritten"]) for row in rows if "unwritten" in row]
+    if unwritten:
+        raise UsageError(
+            f"{unwritten[0]}: {len(unwritten)} counterexample(s) not written (the verdicts"
+            " printed stand)"
+        )
     if VIOLATED in statuses:
         return 1
     return 2 if UNKNOWN in statuses else 0
@@ -320,6 +355,8 @@ def _check(args: argparse.Namespace) -> int:
 
 def _writable_folder(folder: Path, flag: str) -> None:
     """Make ``folder`` if need be and try writing in it, or say why it cannot be written."""
+    if folder.is_symlink() and not folder.exists():
+        raise UsageError(f"{flag} {folder}: expected a folder, found a symbolic link to nothing")
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{flag} {folder}: expected a folder, found a file")
     try:
@@ -384,7 +421,11 @@ def _record(
     if v.status != VIOLATED or v.counterexample is None:
         return row, [], []
     path = trace_path(out, scenario, v.prop.name)
-    states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
+    try:
+        states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
+    except OSError as e:  # a disk that fills up on the way: the verdicts still stand
+        row["unwritten"] = f"{e.filename or path}: {e.strerror or e}"
+        return row, [], []
     loop = v.counterexample.loop
     row["counterexample"] = str(path)
     row["steps"] = len(steps) + (1 if loop is not None else 0)
@@ -408,6 +449,8 @@ def _report(
         if not args.quiet:
             for line in print_path(scenario, states, steps):
                 print("    " + line)
+    if "unwritten" in row:
+        print(f"    counterexample not written: {row['unwritten']}")
 
 
 def _replay(args: argparse.Namespace) -> int:

@@ -59,10 +59,10 @@ def portable(scenario_file: str, trace: str | os.PathLike[str]) -> str:
 
 def locate(scenario_file: str, trace: str) -> str | None:
     """The scenario file that the trace at ``trace`` names: as given when absolute, else
-    relative to the trace's folder (the link's, then the file's when the trace is reached by
-    a symbolic link), else relative to the repository; None if in neither."""
+    relative to the trace's real folder (the one :func:`portable` names it from), then to
+    the folder it is reached from, then to the repository; None if in none."""
     given = Path(scenario_file)
-    folders = (Path(trace).parent, Path(os.path.realpath(trace)).parent, ROOT)
+    folders = (Path(os.path.realpath(trace)).parent, Path(trace).parent, ROOT)
     places = [given] if given.is_absolute() else [folder / given for folder in folders]
     for place in places:
         try:

@@ -9,6 +9,7 @@ reading back.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -253,29 +254,32 @@ class Output:
     """A file written piece by piece and put in place whole, or not at all.
 
     Opening tries the target at once, before any work. The text goes into a temporary file
-    in the target's folder, renamed into place when the ``with`` block ends without an
-    error, so a reader never sees half a file and a run that fails (an error, Ctrl-C,
-    SIGTERM, :class:`TooLarge`) leaves none and the old file as it was. A target that exists
-    and is not a regular file (``/dev/null``, a pipe), or is a symbolic link, is written
-    through, never replaced: a link stays a link and ``/dev/stdout`` stays the caller's
-    stream. Text of more than ``limit`` bytes raises :class:`TooLarge` before the piece that
-    passes it is written. An error of the file names the target, not the temporary file."""
+    beside the file the target names (through any symbolic links), renamed onto it by
+    :meth:`place`, so a reader never sees half a file and a run that fails (an error,
+    Ctrl-C, SIGTERM, :class:`TooLarge`) leaves none and the old file as it was, its mode
+    kept; a link stays a link. A target that is not a regular file (``/dev/null``, a pipe)
+    is written through, never replaced. Text of more than ``limit`` bytes raises
+    :class:`TooLarge` before the piece that passes it is written. An error of the file names
+    the target, not the temporary file. As a context manager it places the file when the
+    block ends without an error and discards it otherwise."""
 
     def __init__(self, path: str | os.PathLike[str], limit: int | None = None) -> None:
         self.target = Path(path)
         self.limit = limit
         self.size = 0
         self._tmp: str | None = None
-        through = self.target.is_symlink() or (self.target.exists() and not self.target.is_file())
+        self._real = Path(os.path.realpath(self.target))
         with _naming(self.target):
-            if through:
+            if self._real.exists() and not self._real.is_file():
                 fd = os.open(self.target, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
             else:
-                # A short name of its own: the target's name may already be as long as a
-                # name can be.
-                folder = self.target.parent or Path(".")
-                fd, self._tmp = tempfile.mkstemp(dir=folder, prefix=".help-alliance-")
+                # A short name of its own: the target's name may be as long as names can be.
+                fd, self._tmp = tempfile.mkstemp(dir=self._real.parent, prefix=".help-alliance-")
+        try:
             self._file = os.fdopen(fd, "wb")
+        except BaseException:
+            self.discard()
+            raise
 
     def write(self, text: str) -> None:
         data = text.encode("utf-8")
@@ -285,23 +289,44 @@ class Output:
         with _naming(self.target):
             self._file.write(data)
 
+    def finish(self) -> None:
+        """Flush and close: every error of writing shows here, before anything is placed."""
+        with _naming(self.target):
+            self._file.close()
+
+    def place(self) -> None:
+        """Rename the finished text onto the target (nothing to do for one written through)."""
+        if self._tmp is None:
+            return
+        with _naming(self.target):
+            if self._real.is_file():
+                mode = os.stat(self._real).st_mode & 0o7777  # a private file stays private
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                mode = 0o666 & ~umask  # as open() would have made it, not mkstemp's 0600
+            os.chmod(self._tmp, mode)
+            os.replace(self._tmp, self._real)
+        self._tmp = None
+
+    def discard(self) -> None:
+        if hasattr(self, "_file"):
+            with contextlib.suppress(OSError):  # the error that brought us here says more
+                self._file.close()
+        if self._tmp is not None:
+            Path(self._tmp).unlink(missing_ok=True)
+            self._tmp = None
+
     def __enter__(self) -> Output:
         return self
 
     def __exit__(self, kind: type[BaseException] | None, *_: object) -> None:
-        tmp = self._tmp
         try:
-            with _naming(self.target):  # the flush at close names no file
-                self._file.close()
-            if tmp is not None and kind is None:
-                with _naming(self.target):
-                    umask = os.umask(0)
-                    os.umask(umask)
-                    os.chmod(tmp, 0o666 & ~umask)  # as open() would have made it, not 0600
-                    os.replace(tmp, self.target)
+            if kind is None:
+                self.finish()
+                self.place()
         finally:
-            if tmp is not None:
-                Path(tmp).unlink(missing_ok=True)
+            self.discard()
 
 
 def write_text(

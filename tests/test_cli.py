@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import os
 import signal
@@ -10,14 +11,17 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
+from model_check import cli as cli_module
 from model_check import counterexample
 from model_check.cli import main
 from model_check.counterexample import trace_path
 from reference import events
 from reference.scenario import load_scenario
+from reference.trace import Output
 
 from .conftest import STANDARD, cli
 
@@ -253,40 +257,58 @@ def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
     assert refused.read_bytes() == log.read_bytes()
 
 
-def test_a_symbolic_link_is_written_through_not_replaced(tmp_path: Path) -> None:
-    """spec/simulation.md section 1: --out naming a link writes the file the link leads to
-    and leaves the link (so /dev/stdout stays the caller's stream); the trace replays by
-    either name."""
+def test_a_symbolic_link_replaces_its_file_and_stays(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/simulation.md section 3: --out naming a link replaces the file the link names,
+    whole or not at all, keeping its mode; the link stays and the trace replays by either
+    name. A run that fails leaves that file as it was."""
     (tmp_path / "far").mkdir()
+    real = tmp_path / "far" / "real.itf.json"
+    real.write_text("precious")
+    real.chmod(0o600)
     link = tmp_path / "t.itf.json"
     link.symlink_to(Path("far") / "real.itf.json")
-    done = cli("simulate", TWO, "--quiet", "--out", str(link))
-    assert done.returncode == 0, done.stderr
+    monkeypatch.setattr(counterexample, "MAX_TRACE_BYTES", 1000)
+    assert main(["simulate", TWO, "--quiet", "--out", str(link)]) == 2
+    assert real.read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["far", "real.itf.json", "t.itf.json"]
+    monkeypatch.undo()
+    assert main(["simulate", TWO, "--quiet", "--out", str(link)]) == 0
     assert link.is_symlink()
-    assert (tmp_path / "far" / "real.itf.json").stat().st_size > 0
-    for name in (link, tmp_path / "far" / "real.itf.json"):
-        assert cli("replay", str(name), "--quiet").returncode == 0
-    redirected = tmp_path / "stdout.txt"
-    with redirected.open("w") as f:
-        piped = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "model_check",
-                "simulate",
-                TWO,
-                "--quiet",
-                "--out",
-                "/dev/stdout",
-            ],
-            stdout=f,
+    assert real.stat().st_mode & 0o777 == 0o600
+    for name in (link, real):
+        assert main(["replay", str(name), "--quiet"]) == 0
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("how", ["stdout", "hard link", "link to a hard link"])
+def test_an_output_that_is_an_input_by_another_name_is_refused(how: str, tmp_path: Path) -> None:
+    """spec/simulation.md section 3: outputs are told apart from the scenario and the
+    standard output as files, not as names."""
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(Path(TWO).read_text())
+    if how == "stdout":
+        target, taken = "/dev/stdout", "the standard output"
+    else:
+        (tmp_path / "h.yaml").hardlink_to(scenario)
+        target, taken = str(tmp_path / "h.yaml"), "the scenario"
+        if how == "link to a hard link":
+            (tmp_path / "l").symlink_to("h.yaml")
+            target = str(tmp_path / "l")
+    with (tmp_path / "stdout.txt").open("w") as stdout:
+        done = subprocess.run(
+            [sys.executable, "-m", "model_check", "simulate", str(scenario), "--log", target],
+            stdout=stdout,
             stderr=subprocess.PIPE,
             text=True,
             check=False,
         )
-    assert piped.returncode == 0, piped.stderr
-    assert Path("/dev/stdout").is_symlink() or not Path("/dev/stdout").is_file()
-    assert '"#meta"' in redirected.read_text()
+    assert done.returncode == 2
+    assert (
+        done.stderr == f"help-alliance: error: --log {target}: expected a file other than {taken}\n"
+    )
+    assert scenario.read_text() == Path(TWO).read_text()
 
 
 @pytest.mark.parametrize("kind", ["fifo", "link", "long"])
@@ -371,3 +393,62 @@ def test_a_failing_standard_output_loses_no_counterexample(tmp_path: Path) -> No
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         p.name for p in (TRACES).glob("two-robots-one-heavy.*.no-help.itf.json")
     )
+
+
+def test_neither_file_is_placed_unless_both_are_whole(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/simulation.md section 3: both outputs are finished before either is placed, so a
+    trace that fails at its last flush (a full disk) leaves the old log too."""
+    out, log = tmp_path / "t.itf.json", tmp_path / "l.jsonl"
+    out.write_text("old trace")
+    log.write_text("old log")
+    finish = Output.finish
+
+    def full(self: Output) -> None:
+        if self.target == out:
+            raise OSError(errno.ENOSPC, "No space left on device", str(out))
+        finish(self)
+
+    monkeypatch.setattr(Output, "finish", full)
+    assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(log)]) == 2
+    assert f"{out}: No space left on device" in capsys.readouterr().err
+    assert (out.read_text(), log.read_text()) == ("old trace", "old log")
+    assert sorted(tmp_path.iterdir()) == [log, out]
+
+
+def test_a_counterexample_that_cannot_be_written_loses_no_verdict(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/checking.md section 5: a disk that fills while counterexamples are written costs
+    those files, not the verdicts: every verdict is printed, then the error, exit 2."""
+    written = cli_module.write_counterexample
+
+    def full(path: Path, *rest: Any) -> Any:
+        if "mission-completes" in path.name:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return written(path, *rest)
+
+    monkeypatch.setattr(cli_module, "write_counterexample", full)
+    assert main(["check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--quiet"]) == 2
+    shown = capsys.readouterr()
+    (verdict,) = [ln for ln in shown.out.splitlines() if ln.startswith("  mission-completes")]
+    assert "VIOLATED" in verdict
+    assert "counterexample not written: " in shown.out
+    assert shown.err.endswith(
+        ": No space left on device: 1 counterexample(s) not written (the verdicts printed stand)\n"
+    )
+    assert len(list(tmp_path.iterdir())) == 2
+
+
+def test_a_refused_check_makes_no_folder(tmp_path: Path) -> None:
+    """spec/checking.md section 5: --out is made only once every check before the run has
+    passed, so a refusal leaves no folder behind."""
+    file = tmp_path / "long.yaml"
+    name = load_scenario(TWO).name
+    file.write_text(Path(TWO).read_text().replace(name, "x" * 230))
+    out = tmp_path / "new" / "deep"
+    done = cli("check", str(file), "--mutant", "no-help", "--out", str(out), "--json")
+    assert done.returncode == 2
+    assert "a name longer than" in done.stderr
+    assert sorted(tmp_path.iterdir()) == [file]
