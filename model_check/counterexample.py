@@ -17,7 +17,7 @@ from typing import Any
 
 from model_check.explore import replay
 from model_check.liveness import Lasso
-from reference.events import Invalid, strict_json
+from reference.events import Invalid, show, strict_json
 from reference.model import (
     MUTANTS,
     Choice,
@@ -296,7 +296,7 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
             if picked[k] <= picked[k - 1]:
                 return (
                     f"{where}.{name}[{k}]: expected indices in increasing order without"
-                    f" repeats, found {picked[k]} after {picked[k - 1]}"
+                    f" repeats, found {show(picked[k])} after {show(picked[k - 1])}"
                 )
     faults = dict(opts.faults)
     found = dict(opts.found)
@@ -313,7 +313,7 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
         for k, x in enumerate(getattr(choice, name)):
             if x not in allowed:
                 listed = f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
-                return f"{where}.{name}[{k}]: expected {what} ({listed}{why_none}), found {x}"
+                return f"{where}.{name}[{k}]: expected {what} ({listed}{why_none}), found {show(x)}"
     musts = (
         ("faults", faults, "fault {} in it (it is forced in this tick)"),
         ("found", found, "robot {} in it (its search must end in this tick)"),
@@ -368,7 +368,7 @@ def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -
             had = _count(len(b), "item", "items")
             found.append(f"{path} has {had} in the trace, {len(a)} in the model")
         elif a != b:
-            found.append(f"{path} is {json.dumps(b)} in the trace, {json.dumps(a)} in the model")
+            found.append(f"{path} is {show(b)} in the trace, {show(a)} in the model")
 
     walk(state_to_itf(scenario, model, t), records[t], f"states[{t}]")
     return "; ".join(found) or "they differ"

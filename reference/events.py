@@ -331,14 +331,15 @@ def strict_json(text: str) -> Any:
         raise Invalid("not JSON this format allows (a number too long or too deep)") from None
 
 
-def _show(value: object) -> str:
+def show(value: object) -> str:
+    """A value as a message quotes it: as JSON, cut to 40 characters."""
     text = json.dumps(value) if not isinstance(value, str) else repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _number(value: object, name: str, low: int) -> int:
     if not isinstance(value, int) or isinstance(value, bool):
-        raise Invalid(f"{name}: expected a whole number, found {_show(value)}")
+        raise Invalid(f"{name}: expected a whole number, found {show(value)}")
     if not low <= value <= MAX_NUMBER:
         raise Invalid(f"{name}: expected a whole number in {low}..{MAX_NUMBER}, found {value}")
     return value
@@ -354,7 +355,7 @@ class Reader:
         if not isinstance(value, str) or value not in self.robots:
             known = ", ".join(self.robots)
             raise Invalid(
-                f"{name}: expected a robot of the scenario ({known}), found {_show(value)}"
+                f"{name}: expected a robot of the scenario ({known}), found {show(value)}"
             )
         return self.robots[value]
 
@@ -364,7 +365,7 @@ class Reader:
     def box(self, value: object, name: str) -> int:
         if not isinstance(value, str) or value not in self.boxes:
             known = ", ".join(self.boxes)
-            raise Invalid(f"{name}: expected a box of the scenario ({known}), found {_show(value)}")
+            raise Invalid(f"{name}: expected a box of the scenario ({known}), found {show(value)}")
         return self.boxes[value]
 
     def fields(self, obj: dict[str, Any], table: dict[str, str], what: str) -> None:
@@ -379,7 +380,7 @@ class Reader:
     def message(self, obj: dict[str, Any], sender: int, what: str) -> Message:
         kind = obj["message"]
         if not isinstance(kind, str) or kind not in _MESSAGE:
-            raise Invalid(f"message: expected one of {', '.join(_MESSAGE)}, found {_show(kind)}")
+            raise Invalid(f"message: expected one of {', '.join(_MESSAGE)}, found {show(kind)}")
         base = _FIELDS[obj["kind"]]
         self.fields(obj, {**base, **_MESSAGE[kind]}, f"{what} of {kind}")
         code = MESSAGE_KINDS.index(kind)
@@ -390,14 +391,14 @@ class Reader:
         if kind == "declare":
             a = self.robot_or_none(obj["requester"], "requester")
             if not isinstance(obj["jointly"], bool):
-                raise Invalid(f"jointly: expected true or false, found {_show(obj['jointly'])}")
+                raise Invalid(f"jointly: expected true or false, found {show(obj['jointly'])}")
             if obj["jointly"] and a == NONE:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
             types = {v: k for k, v in REQUEST_TYPES.items()}
             if obj["type"] not in types:
-                raise Invalid(f"type: expected 'heavy' or 'fault', found {_show(obj['type'])}")
+                raise Invalid(f"type: expected 'heavy' or 'fault', found {show(obj['type'])}")
             a, b = types[obj["type"]], self.robot_or_none(obj["partner"], "partner")
         elif kind in ("accept", "prepared"):
             a = self.robot(obj["requester"], "requester")
@@ -412,7 +413,7 @@ class Reader:
     def behaviour(self, obj: dict[str, Any], robot: int) -> int:
         task = obj["task"]
         if task not in ("push", "help"):
-            raise Invalid(f"task: expected 'push' or 'help', found {_show(task)}")
+            raise Invalid(f"task: expected 'push' or 'help', found {show(task)}")
         box = self.box(obj["box"], "box")
         if task == "push":
             if "requester" in obj:
@@ -458,7 +459,7 @@ class Reader:
                     raise Invalid("strength: a crash has no strength")
                 return tick, Event(kind, robot)
             if obj["fault"] != "partial":
-                raise Invalid(f"fault: expected 'crash' or 'partial', found {_show(obj['fault'])}")
+                raise Invalid(f"fault: expected 'crash' or 'partial', found {show(obj['fault'])}")
             if "strength" not in obj:
                 raise Invalid("fault: field 'strength' is missing (a partial fault names it)")
             return tick, Event(kind, robot, value=_number(obj["strength"], "strength", 0))
@@ -468,34 +469,34 @@ class Reader:
     def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
-            raise Invalid(f"format: expected {FORMAT!r}, found {_show(obj['format'])}")
+            raise Invalid(f"format: expected {FORMAT!r}, found {show(obj['format'])}")
         if _number(obj["version"], "version", 0) != VERSION:
-            raise Invalid(f"version: expected {VERSION}, found {_show(obj['version'])}")
+            raise Invalid(f"version: expected {VERSION}, found {show(obj['version'])}")
         if obj["scenario"] != self.scenario.name:
             raise Invalid(
-                f"scenario: the log is of {_show(obj['scenario'])}, "
+                f"scenario: the log is of {show(obj['scenario'])}, "
                 f"but the scenario given is {self.scenario.name!r}"
             )
         if "source" in obj and not isinstance(obj["source"], str):
-            raise Invalid(f"source: expected text, found {_show(obj['source'])}")
+            raise Invalid(f"source: expected text, found {show(obj['source'])}")
         complete = obj["complete"]
         if not isinstance(complete, list):
-            raise Invalid(f"complete: expected a list of event kinds, found {_show(complete)}")
+            raise Invalid(f"complete: expected a list of event kinds, found {show(complete)}")
         for kind in complete:
             if kind == "motivation":
                 raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
             if kind not in COMPLETABLE:
                 choices = ", ".join(COMPLETABLE)
-                raise Invalid(f"complete: expected kinds among {choices}, found {_show(kind)}")
+                raise Invalid(f"complete: expected kinds among {choices}, found {show(kind)}")
         if len(set(complete)) != len(complete):
             raise Invalid("complete: a kind is listed twice")
         gaps = obj.get("gaps", [])
         if not isinstance(gaps, list):
-            raise Invalid(f"gaps: expected a list of [first, last] ticks, found {_show(gaps)}")
+            raise Invalid(f"gaps: expected a list of [first, last] ticks, found {show(gaps)}")
         ranges: list[tuple[int, int]] = []
         for g in gaps:
             if not isinstance(g, list) or len(g) != 2:
-                raise Invalid(f"gaps: expected [first, last] ticks, found {_show(g)}")
+                raise Invalid(f"gaps: expected [first, last] ticks, found {show(g)}")
             a, b = _number(g[0], "gaps", 1), _number(g[1], "gaps", 1)
             if a > b:
                 raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
@@ -640,7 +641,7 @@ def _object(raw: bytes, length: int) -> dict[str, Any]:
         raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
     if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
         kinds = ", ".join(_FIELDS)
-        raise Invalid(f"kind: expected one of {kinds}, found {_show(obj.get('kind'))}")
+        raise Invalid(f"kind: expected one of {kinds}, found {show(obj.get('kind'))}")
     return obj
 
 

@@ -778,3 +778,23 @@ def test_replay_names_the_field_of_a_divergence(edit: Any, message: str, tmp_pat
     done = cli("replay", str(edited), "--quiet")
     assert done.returncode == 1
     assert done.stdout == f"{edited}: diverges: {message}\n"
+
+
+@pytest.mark.parametrize(
+    ("edit", "where"),
+    [
+        (lambda t: t["states"][2]["robots"]["r0"]["m"].__setitem__(0, 10**4000), "m[0] is 1000"),
+        (lambda t: t["states"][4]["#meta"]["choice"].update(deliver=[10**4000]), "found 1000"),
+    ],
+)
+def test_a_huge_value_is_quoted_short(edit: Any, where: str, tmp_path: Path) -> None:
+    """spec/checking.md section 5 (replay): a divergence is one short line, even when the
+    trace holds a 4,000-digit integer where a small one belongs."""
+    trace = json.loads(LASSO.read_text())
+    edit(trace)
+    edited = tmp_path / "edited.itf.json"
+    edited.write_text(json.dumps(trace))
+    done = cli("replay", str(edited), "--quiet")
+    assert done.returncode == 1
+    assert where in done.stdout
+    assert len(done.stdout) < 400
