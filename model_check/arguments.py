@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 
 def whole_number(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}") from None
+    # ASCII digits only: int() would also take ' 5', '1_000' and '٣'.
+    if not re.fullmatch(r"-?[0-9]+", text):
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {text!r}")
+    return int(text)
 
 
 def natural(text: str) -> int:

@@ -302,6 +302,8 @@ def _check(args: argparse.Namespace) -> int:
                 " expected each scenario once"
             )
         named[scenario.name] = file
+    if not args.out:  # Path("") would be the current folder
+        raise UsageError("--out '': expected a folder name, found an empty one")
     out = Path(args.out)
     # All of it now, not after an hour of exploring; the folder is made last, so that a
     # refusal leaves none behind.

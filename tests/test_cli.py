@@ -366,6 +366,9 @@ def test_sigterm_leaves_no_temporary_file(tmp_path: Path) -> None:
         (("simulate", "--ticks", "0"), "help-alliance simulate: error: argument --ticks:"),
         (("simulate", "--seed", "-1"), "argument --seed: expected a number >= 0, found -1"),
         (("check", "--max-seconds", "nan"), "help-alliance check: error: argument"),
+        (("simulate", "--ticks", " 5"), "expected a whole number, found ' 5'"),
+        (("simulate", "--ticks", "\u0663"), "expected a whole number, found '\u0663'"),
+        (("check", "--out", ""), "--out '': expected a folder name, found an empty one"),
     ],
 )
 def test_a_bad_flag_is_told_in_one_line(args: tuple[str, ...], message: str) -> None:
