@@ -17,6 +17,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import subprocess
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -350,16 +351,27 @@ def test_bad_check_and_replay_arguments_exit_2(args: tuple[str, ...], needle: st
     assert "Traceback" not in done.stderr
 
 
+def _replay_edited(
+    kept: Path, edit: Any, tmp_path: Path
+) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    """``help-alliance replay`` of the trace ``kept`` once ``edit`` has changed it."""
+    trace = json.loads(kept.read_text())
+    edit(trace)
+    edited = tmp_path / "edited.itf.json"
+    edited.write_text(json.dumps(trace))
+    return edited, cli("replay", str(edited), "--quiet")
+
+
 def test_replay_names_the_first_divergence(tmp_path: Path) -> None:
     """spec/checking.md section 5 (replay): a counterexample edited by one field no longer
     replays: exit 1, naming the step and the field."""
     kept = sorted(TRACES.glob("*.itf.json"))[0]
-    trace = json.loads(kept.read_text())
-    box = next(iter(trace["states"][2]["boxes"]))
-    trace["states"][2]["boxes"][box]["remaining"] += 5
-    edited = tmp_path / "edited.itf.json"
-    edited.write_text(json.dumps(trace))
-    done = cli("replay", str(edited), "--quiet")
+    box = next(iter(json.loads(kept.read_text())["states"][2]["boxes"]))
+
+    def edit(trace: Any) -> None:
+        trace["states"][2]["boxes"][box]["remaining"] += 5
+
+    _, done = _replay_edited(kept, edit, tmp_path)
     assert done.returncode == 1
     assert f"step 2: the model reaches another state 2: states[2].boxes.{box}.remaining" in (
         done.stdout
@@ -771,11 +783,7 @@ def test_replay_names_the_field_of_a_divergence(edit: Any, message: str, tmp_pat
     """spec/checking.md section 5 (replay): a choice the environment does not have, a state
     the model does not reach (state 0 included) or a loop that does not close diverges
     (exit 1) in one short line naming the fields by their full paths in the trace."""
-    trace = json.loads(LASSO.read_text())
-    edit(trace)
-    edited = tmp_path / "edited.itf.json"
-    edited.write_text(json.dumps(trace))
-    done = cli("replay", str(edited), "--quiet")
+    edited, done = _replay_edited(LASSO, edit, tmp_path)
     assert done.returncode == 1
     assert done.stdout == f"{edited}: diverges: {message}\n"
 
@@ -790,11 +798,7 @@ def test_replay_names_the_field_of_a_divergence(edit: Any, message: str, tmp_pat
 def test_a_huge_value_is_quoted_short(edit: Any, where: str, tmp_path: Path) -> None:
     """spec/checking.md section 5 (replay): a divergence is one short line, even when the
     trace holds a 4,000-digit integer where a small one belongs."""
-    trace = json.loads(LASSO.read_text())
-    edit(trace)
-    edited = tmp_path / "edited.itf.json"
-    edited.write_text(json.dumps(trace))
-    done = cli("replay", str(edited), "--quiet")
+    _, done = _replay_edited(LASSO, edit, tmp_path)
     assert done.returncode == 1
     assert where in done.stdout
     assert len(done.stdout) < 400
