@@ -39,7 +39,8 @@ import networkx as nx
 import model_check
 import reference.model
 from model_check.arguments import positive, seconds
-from model_check.explore import Bounds, Graph, explore, rss_mib
+from model_check.engine import Bounds
+from model_check.explore import Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
 

@@ -15,21 +15,46 @@ from array import array
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
-from model_check.explore import Bounds, Graph, Successor, explore
-from model_check.liveness import Lasso, find_lasso
+from model_check.engine import Bounds, Findings, Lasso, Progress, Stats, Verdict
+from model_check.engine import Status as S
+from model_check.explore import Graph, Successor, explore
+from model_check.liveness import find_lasso
 from model_check.properties import Property
 from reference.model import IDLE, State, initial, is_terminal
 from reference.scenario import Scenario
 
-HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = "holds", "violated", "unknown", "n/a"
+HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = S.HOLDS, S.VIOLATED, S.UNKNOWN, S.NOT_APPLICABLE
 
 
-@dataclass(frozen=True)
-class Verdict:
-    prop: Property
-    status: str
-    detail: str = ""
-    counterexample: Lasso | None = None
+class PythonEngine:
+    """The reference engine: the breadth-first explorer over ``reference.model`` itself."""
+
+    name = "python"
+
+    def run(
+        self,
+        scenario: Scenario,
+        properties: Sequence[Property],
+        bounds: Bounds,
+        progress: Progress | None = None,
+    ) -> Findings:
+        def watch(graph: Graph, queue: int) -> None:
+            assert progress is not None
+            progress(stats(graph), queue)
+
+        graph, verdicts = check(scenario, properties, bounds, watch if progress else None)
+        return Findings(self.name, tuple(verdicts), stats(graph), graph.stopped)
+
+
+def stats(graph: Graph) -> Stats:
+    return Stats(
+        graph.states,
+        graph.transitions,
+        graph.max_depth,
+        graph.seconds,
+        graph.peak_rss_mib,
+        graph.collision_odds,
+    )
 
 
 @dataclass

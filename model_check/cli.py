@@ -25,7 +25,7 @@ from typing import NoReturn, TextIO
 
 from model_check import bench, counterexample
 from model_check.arguments import natural, positive, seconds
-from model_check.check import HOLDS, UNKNOWN, VIOLATED, Verdict, check
+from model_check.check import HOLDS, UNKNOWN, VIOLATED, PythonEngine
 from model_check.counterexample import (
     TraceError,
     confirm,
@@ -36,7 +36,8 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.explore import Bounds, Graph, default_memory_mib
+from model_check.engine import Bounds, Findings, Stats, Verdict
+from model_check.explore import default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from reference import events
@@ -259,11 +260,11 @@ def _identity(path: str) -> tuple[int, int] | str:
     return info.st_dev, info.st_ino
 
 
-def _progress(graph: Graph, queue: int) -> None:
-    rate = graph.states / graph.seconds if graph.seconds else 0.0
+def _progress(stats: Stats, queue: int) -> None:
+    rate = stats.states / stats.seconds if stats.seconds else 0.0
     print(
-        f"  ... {graph.states} distinct states, {queue} queued, depth {graph.max_depth}, "
-        f"{rate:.0f} states/s, {graph.peak_rss_mib:.0f} MiB",
+        f"  ... {stats.states} distinct states, {queue} queued, depth {stats.depth}, "
+        f"{rate:.0f} states/s, {stats.peak_rss_mib:.0f} MiB",
         file=sys.stderr,
     )
 
@@ -325,17 +326,18 @@ def _check(args: argparse.Namespace) -> int:
     rows: list[dict[str, object]] = []
     statuses: list[str] = []
     for file, scenario in zip(files, scenarios, strict=True):
-        graph, verdicts = check(scenario, props, bounds, watch)
+        findings = PythonEngine().run(scenario, props, bounds, watch)
         # Files first: a standard output that fails (a full disk) loses no counterexample.
-        recorded = [_record(file, scenario, graph, v, out) for v in verdicts]
-        how = "exhaustive" if graph.complete else f"stopped: {graph.stopped}"
+        recorded = [_record(file, scenario, findings, v, out) for v in findings.verdicts]
+        st = findings.stats
+        how = "exhaustive" if findings.complete else f"stopped: {findings.stopped}"
         if not args.json:
             print(
                 f"{scenario.name}{' [' + args.mutant + ']' if args.mutant else ''}: "
-                f"{graph.states} states, {graph.transitions} transitions, "
-                f"{graph.seconds:.1f} s, {how}, hash-collision odds {graph.collision_odds:.0e}"
+                f"{st.states} states, {st.transitions} transitions, "
+                f"{st.seconds:.1f} s, {how}, hash-collision odds {st.collision_odds:.0e}"
             )
-        for v, (row, states, steps) in zip(verdicts, recorded, strict=True):
+        for v, (row, states, steps) in zip(findings.verdicts, recorded, strict=True):
             statuses.append(v.status)
             rows.append(row)
             if not args.json:
@@ -404,7 +406,7 @@ def _summary(rows: list[dict[str, object]], props: list[Property]) -> list[str]:
 
 
 def _record(
-    file: str, scenario: Scenario, graph: Graph, v: Verdict, out: Path
+    file: str, scenario: Scenario, findings: Findings, v: Verdict, out: Path
 ) -> tuple[dict[str, object], list[State], list[Choice]]:
     """The verdict's row, with its counterexample written to ``out`` (and its run)."""
     row: dict[str, object] = {
@@ -414,11 +416,11 @@ def _record(
         "kind": v.prop.kind,
         "verdict": v.status,
         "detail": v.detail,
-        "states": graph.states,
-        "transitions": graph.transitions,
-        "seconds": round(graph.seconds, 3),
-        "exhaustive": graph.complete,
-        "collision_odds": graph.collision_odds,
+        "states": findings.stats.states,
+        "transitions": findings.stats.transitions,
+        "seconds": round(findings.stats.seconds, 3),
+        "exhaustive": findings.complete,
+        "collision_odds": findings.stats.collision_odds,
     }
     if v.status != VIOLATED or v.counterexample is None:
         return row, [], []

@@ -15,8 +15,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from model_check.engine import Lasso
 from model_check.explore import replay
-from model_check.liveness import Lasso
 from reference.events import Invalid, show, strict_json
 from reference.model import (
     MUTANTS,

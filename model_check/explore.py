@@ -34,6 +34,7 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
+from model_check.engine import Bounds
 from reference.model import (
     MESSAGE_KINDS,
     Choice,
@@ -57,16 +58,6 @@ Visit = Callable[["Graph", int, State, Iterator[Successor]], None]
 successors come one by one, in choice order, each stepped as it is asked for, so a state
 with thousands of them never holds them all; what the visit leaves unread the explorer
 steps through after it."""
-
-
-@dataclass(frozen=True)
-class Bounds:
-    """Where exploration stops (``None``: no bound). Hitting one makes a verdict unknown."""
-
-    max_states: int | None = None
-    max_depth: int | None = None
-    max_seconds: float | None = None
-    max_memory_mib: int | None = None
 
 
 @dataclass

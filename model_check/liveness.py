@@ -17,23 +17,9 @@ from __future__ import annotations
 from array import array
 from collections import deque
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 
+from model_check.engine import Lasso
 from model_check.explore import Graph
-
-
-@dataclass(frozen=True)
-class Lasso:
-    """A run that avoids the goal forever: ``stem`` choice indices from the initial state to
-    ``states[loop]``, then ``cycle`` choice indices back to it (empty: the run ends in a
-    terminal state)."""
-
-    stem: list[int]
-    cycle: list[int]
-
-    @property
-    def loop(self) -> int | None:
-        return len(self.stem) if self.cycle else None
 
 
 def _edges(graph: Graph, label: array, u: int) -> Iterable[tuple[int, int]]:  # type: ignore[type-arg]

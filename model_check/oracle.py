@@ -24,7 +24,8 @@ from itertools import groupby
 from typing import Any
 
 from model_check.counterexample import confirm, read_trace
-from model_check.explore import Bounds, rss_mib
+from model_check.engine import Bounds
+from model_check.explore import rss_mib
 from reference.events import (
     COMPLETABLE,
     Event,

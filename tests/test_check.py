@@ -37,7 +37,7 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.explore import Bounds
+from model_check.engine import Bounds
 from model_check.properties import CATALOGUE
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, Choice, choices, initial, step

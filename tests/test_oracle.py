@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from model_check import oracle as oracle_module
 from model_check.cli import main
-from model_check.explore import Bounds
+from model_check.engine import Bounds
 from model_check.oracle import (
     Divergence,
     Oracle,

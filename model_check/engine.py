@@ -1,0 +1,107 @@
+"""The seam between a check and the engine that searches (spec/checking.md section 2).
+
+An engine takes a scenario, the properties to judge and the bounds, and returns
+:class:`Findings`: one :class:`Verdict` per property, each violation with its run as choice
+indices into ``reference.model.choices`` (so any engine's counterexample is replayed, and
+written, through the reference), the search's statistics, and what stopped it. The Python
+explorer (``model_check.check``) is the reference engine; every other engine is judged
+against it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import TYPE_CHECKING, Protocol
+
+from reference.scenario import Scenario
+
+if TYPE_CHECKING:
+    from model_check.properties import Property
+
+
+class Status(StrEnum):
+    """A property's verdict; the values are the words of the table and of ``--json``."""
+
+    HOLDS = "holds"
+    VIOLATED = "violated"
+    UNKNOWN = "unknown"
+    NOT_APPLICABLE = "n/a"
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Where exploration stops (``None``: no bound). Hitting one makes a verdict unknown."""
+
+    max_states: int | None = None
+    max_depth: int | None = None
+    max_seconds: float | None = None
+    max_memory_mib: int | None = None
+
+
+@dataclass(frozen=True)
+class Lasso:
+    """A run that breaks a property, as choice indices from the initial state: ``stem`` to
+    ``states[loop]``, then ``cycle`` back to it. An empty ``cycle`` is a finite run: the
+    violating step or state of a safety property, or a terminal state that misses a goal."""
+
+    stem: list[int]
+    cycle: list[int]
+
+    @property
+    def loop(self) -> int | None:
+        return len(self.stem) if self.cycle else None
+
+
+@dataclass(frozen=True)
+class Verdict:
+    prop: Property
+    status: Status
+    detail: str = ""
+    counterexample: Lasso | None = None
+
+
+@dataclass(frozen=True)
+class Stats:
+    """What a search did: distinct states stored, transitions taken between them, the
+    deepest level reached, wall-clock seconds, and the peak resident size in MiB."""
+
+    states: int
+    transitions: int
+    depth: int
+    seconds: float
+    peak_rss_mib: float
+    collision_odds: float = 0.0  # chance that two stored states were merged by one hash
+
+
+@dataclass(frozen=True)
+class Findings:
+    """What an engine found: a verdict per property asked, in the order asked."""
+
+    engine: str
+    verdicts: tuple[Verdict, ...]
+    stats: Stats
+    stopped: str | None  # the bound hit, "interrupted" or "decided"; None when exhaustive
+
+    @property
+    def complete(self) -> bool:
+        return self.stopped is None
+
+
+Progress = Callable[[Stats, int], None]
+"""Called now and then while a search runs: the statistics so far and the states queued."""
+
+
+class Engine(Protocol):
+    """Anything that decides properties of a scenario's state graph."""
+
+    name: str
+
+    def run(
+        self,
+        scenario: Scenario,
+        properties: Sequence[Property],
+        bounds: Bounds,
+        progress: Progress | None = None,
+    ) -> Findings: ...
