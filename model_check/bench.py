@@ -36,17 +36,16 @@ from typing import Any, TextIO, TypeVar
 
 import networkx as nx
 
-import model_check
 import reference.model
 from model_check.arguments import positive, seconds
 from model_check.engine import Bounds
 from model_check.explore import Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
+from model_check.standard import SCENARIOS
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
 
 T = TypeVar("T")
 
-SCENARIOS = Path(model_check.__file__).resolve().parent.parent / "spec" / "scenarios"
 
 TARGET_RATE = 50_000  # distinct states per second on the larger rungs
 TARGET_BYTES = 200  # bytes of resident memory per stored state

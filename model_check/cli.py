@@ -40,6 +40,7 @@ from model_check.engine import Bounds, Findings, Stats, Verdict
 from model_check.explore import default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
+from model_check.standard import CHECKED, DEFAULT_SCENARIO, ROOT, SCENARIOS
 from reference import events
 from reference.events import (
     COMPLETABLE,
@@ -55,25 +56,6 @@ from reference.model import MUTANTS, Choice, State, initial
 from reference.scenario import Scenario, ScenarioError, load_scenario, size_text
 from reference.simulate import run, timeline
 from reference.trace import Output, TooLarge, trace_text, trace_to_itf
-
-SCENARIOS = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
-DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
-CHECKED = (
-    "two-robots-one-heavy",
-    "two-robots-one-heavy-lossy",
-    "two-robots-two-heavy",
-    "two-robots-two-heavy-lossy",
-    "two-robots-one-heavy-crash",
-    "two-robots-urgent-help",
-    "three-robots-one-heavy",
-    "three-robots-partial-fault",
-    "four-robots-two-heavy",
-    "four-robots-one-heavy",
-    "three-robots-priority-crash",
-)
-"""The standard scenarios ``check`` explores by default: every one whose state space this
-explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios have
-millions of states (per-receiver delays multiply); name them to check them under bounds."""
 
 
 class UsageError(Exception):
@@ -103,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
         "scenario",
         nargs="?",
         default=str(DEFAULT_SCENARIO),
-        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(SCENARIOS.parent.parent)})",
+        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(ROOT)})",
     )
     sim.add_argument("--seed", type=natural, default=1, help="RNG seed >= 0 (default 1)")
     sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")

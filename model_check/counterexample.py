@@ -17,6 +17,7 @@ from typing import Any
 
 from model_check.engine import Lasso
 from model_check.explore import replay
+from model_check.standard import ROOT
 from reference.events import Invalid, show, strict_json
 from reference.model import (
     MUTANTS,
@@ -41,9 +42,6 @@ from reference.trace import (
     trace_to_itf,
     write_text,
 )
-
-ROOT = Path(__file__).resolve().parent.parent
-"""The repository: scenario files under it are named relative to it in traces."""
 
 
 def portable(scenario_file: str, trace: str | os.PathLike[str]) -> str:

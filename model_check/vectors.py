@@ -25,16 +25,14 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from model_check.standard import ROOT, SCENARIOS, SEEDS, TRACES
 from reference.events import COMPLETABLE, Event, dumps, log_lines, observe
 from reference.model import ACCEPT, REQUEST, Choice, Message, State, initial, step
 from reference.scenario import Scenario, load_scenario
 from reference.simulate import run
 from reference.trace import write_text
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "spec" / "scenarios"
-FOLDER = ROOT / "traces" / "conformance"
-SEEDS = (1, 2, 3)
+FOLDER = TRACES / "conformance"
 WIDE = {"four-robots-two-heavy-lossy"}
 """Scenarios whose runs the oracle cannot search without the receptions (four robots, each
 copy's delay and loss unknown: over a million model steps by tick 9, and no answer in ten

@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 
 from model_check import counterexample
 from model_check.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, check
-from model_check.cli import CHECKED, SCENARIOS, main
+from model_check.cli import main
 from model_check.counterexample import (
     TraceError,
     confirm,
@@ -39,6 +39,7 @@ from model_check.counterexample import (
 )
 from model_check.engine import Bounds
 from model_check.properties import CATALOGUE
+from model_check.standard import CHECKED, SCENARIOS
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, Choice, choices, initial, step
 from reference.scenario import load_scenario
