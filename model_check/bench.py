@@ -37,10 +37,9 @@ from typing import Any, TextIO, TypeVar
 import networkx as nx
 
 import reference.model
-from model_check.arguments import positive, seconds
-from model_check.engine import Bounds
-from model_check.explore import Graph, explore, rss_mib
-from model_check.liveness import cyclic_nodes
+from model_check.bfs.explore import Graph, explore
+from model_check.bfs.liveness import cyclic_nodes
+from model_check.engine import Bounds, rss_mib
 from model_check.standard import SCENARIOS
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
 
@@ -96,43 +95,6 @@ class Row:
     transitions_per_second: float | None = None
     peak_rss_mib: float | None = None
     bytes_per_state: float | None = None  # None also when the peak was no higher than before
-
-
-Parser = TypeVar("Parser", bound=argparse.ArgumentParser)
-
-
-def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
-    """Register ``bench``; the caller dispatches to :func:`run_bench`."""
-    bench = sub.add_parser(
-        "bench",
-        help="time the explorer on standard and generated scenarios",
-        description="Explore the standard scenarios and a ladder of generated ones, each with a "
-        "time limit; print states, rates and memory per rung, an SCC timing comparison "
-        "and the issue's targets as reached or not.",
-    )
-    bench.add_argument(
-        "--rung-seconds",
-        type=seconds,
-        default=20.0,
-        metavar="S",
-        help="time limit of one rung (default 20)",
-    )
-    bench.add_argument("--max-rungs", type=positive, metavar="N", help="run only the first N rungs")
-    bench.add_argument(
-        "--rung",
-        action="append",
-        metavar="NAME",
-        help="run only the rungs of these names (a standard scenario, or ladder-rN-bM-dD-lL "
-        "within the ladder's ranges); repeatable",
-    )
-    bench.add_argument(
-        "--only", choices=("standard", "ladder"), help="run only these rungs (default both)"
-    )
-    bench.add_argument(
-        "--json",
-        action="store_true",
-        help="print the rows as a JSON list on stdout (the rest goes to stderr)",
-    )
 
 
 def run_bench(args: argparse.Namespace) -> int:

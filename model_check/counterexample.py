@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 from model_check.engine import Lasso
-from model_check.explore import replay
 from model_check.standard import ROOT
 from reference.events import Invalid, show, strict_json
 from reference.model import (
@@ -78,6 +77,20 @@ class TraceError(ValueError):
 def trace_path(folder: Path, scenario: Scenario, prop: str) -> Path:
     suffix = f".{scenario.mutant}" if scenario.mutant else ""
     return folder / f"{scenario.name}.{prop}{suffix}.itf.json"
+
+
+def replay(scenario: Scenario, indices: list[int]) -> list[tuple[Choice, State]]:
+    """The states along a path given as choice indices, from the initial state."""
+    state = initial(scenario)
+    path = []
+    for k in indices:
+        options = choices(scenario, state)
+        if not 0 <= k < len(options):
+            raise ValueError(f"choice index {k} out of range: {len(options)} choices")
+        choice = options[k]
+        state = step(scenario, state, choice)
+        path.append((choice, state))
+    return path
 
 
 def write_counterexample(

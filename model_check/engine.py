@@ -4,12 +4,14 @@ An engine takes a scenario, the properties to judge and the bounds, and returns
 :class:`Findings`: one :class:`Verdict` per property, each violation with its run as choice
 indices into ``reference.model.choices`` (so any engine's counterexample is replayed, and
 written, through the reference), the search's statistics, and what stopped it. The Python
-explorer (``model_check.check``) is the reference engine; every other engine is judged
-against it.
+explorer (``model_check.bfs``) is the reference engine; every other engine is judged
+against it. Every engine is bounded by the resident size of its process (:func:`rss_mib`,
+with :func:`default_memory_mib` when no bound is given).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
@@ -38,6 +40,29 @@ class Bounds:
     max_depth: int | None = None
     max_seconds: float | None = None
     max_memory_mib: int | None = None
+
+
+def rss_mib() -> float:
+    """The resident size of this process now, in MiB (0 where /proc is not there)."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as f:
+            pages = int(f.read().split()[1])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def default_memory_mib() -> int | None:
+    """A resident-size bound for runs given none: this process's size now plus 80% of the
+    memory the system has available, so a run too large for the machine ends as
+    ``max-memory`` instead of being killed (None where /proc/meminfo is not there)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            fields = dict(line.split(":", 1) for line in f)
+        available_kib = int(fields["MemAvailable"].split()[0])
+    except (OSError, ValueError, KeyError, IndexError):
+        return None
+    return int(rss_mib() + 0.8 * available_kib / 1024)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,8 @@
 
 Exported for other test suites (README, "For implementers"): draw a scenario, draw the
 environment's choices tick by tick, drive your implementation with them, log what it does,
-and feed the log to :class:`model_check.oracle.Oracle`. Needs the ``test`` extra (hypothesis).
+and feed the log to :class:`model_check.conformance.oracle.Oracle`. Needs the ``test`` extra
+(hypothesis).
 """
 
 from __future__ import annotations

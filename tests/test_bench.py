@@ -12,7 +12,8 @@ from dataclasses import replace
 
 import pytest
 
-from model_check.bench import add_parser, ladder_rungs, run_bench
+from model_check.bench import ladder_rungs, run_bench
+from model_check.cli.bench import add_parser
 from reference.scenario import Scenario, parse_scenario
 
 FIELDS = {

@@ -27,7 +27,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model_check import counterexample
-from model_check.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, check
+from model_check.bfs.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, check
 from model_check.cli import main
 from model_check.counterexample import (
     TraceError,

@@ -13,19 +13,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model_check.check import check
-from model_check.explore import (
-    Bounds,
-    Graph,
-    Parts,
-    Successor,
-    Visited,
-    Waiting,
-    default_memory_mib,
-    explore,
-    replay,
-    rss_mib,
-)
+from model_check.bfs.check import check
+from model_check.bfs.explore import Graph, Successor, explore
+from model_check.bfs.storage import Parts, Visited, Waiting
+from model_check.counterexample import replay
+from model_check.engine import Bounds, default_memory_mib, rss_mib
 from model_check.properties import BY_NAME
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, State, initial, successors

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from model_check.conformance.oracle import conform
 from model_check.engine import Bounds
-from model_check.oracle import conform
 from reference.events import parse_log
 from reference.scenario import load_scenario
 

@@ -8,8 +8,8 @@ import networkx as nx
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model_check.explore import Graph
-from model_check.liveness import cyclic_nodes, find_lasso
+from model_check.bfs.explore import Graph
+from model_check.bfs.liveness import cyclic_nodes, find_lasso
 
 from .conftest import make
 

@@ -15,10 +15,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from model_check import oracle as oracle_module
 from model_check.cli import main
-from model_check.engine import Bounds
-from model_check.oracle import (
+from model_check.conformance import oracle as oracle_module
+from model_check.conformance.oracle import (
     Divergence,
     Oracle,
     _deliverable,
@@ -27,8 +26,9 @@ from model_check.oracle import (
     _Tally,
     conform,
 )
+from model_check.conformance.vectors import FOLDER, manifest, vectors
+from model_check.engine import Bounds
 from model_check.strategies import event_logs, runs, scenarios
-from model_check.vectors import FOLDER, manifest, vectors
 from reference.events import (
     COMPLETABLE,
     Event,
@@ -59,11 +59,12 @@ def judge(scenario: Scenario, lines: list[dict[str, Any]], bounds: Bounds = Boun
 
 # --- section 5: the vectors ------------------------------------------------------------------
 def test_the_vectors_regenerate_identically() -> None:
-    """traces/conformance/ holds exactly what model_check/vectors.py writes, and nothing else."""
+    """traces/conformance/ holds exactly what model_check/conformance/vectors.py writes, and
+    nothing else."""
     made = vectors()
     for v in made:
         kept = FOLDER / v.name
-        assert kept.exists(), f"missing {v.name}: run python -m model_check.vectors"
+        assert kept.exists(), f"missing {v.name}: run python -m model_check.conformance.vectors"
         assert kept.read_text() == v.text, f"{v.name} differs from what vectors.py writes"
     assert (FOLDER / "expected.jsonl").read_text() == manifest(made)
     assert {p.name for p in FOLDER.glob("*.jsonl")} == {v.name for v in made} | {"expected.jsonl"}
@@ -633,7 +634,7 @@ def test_simulate_log_is_a_conforming_log(tmp_path: Path) -> None:
 def test_mutant_logs_diverge_where_the_mutant_differs() -> None:
     """The vectors' construction, checked once more on a scenario with a partial fault."""
     scenario = dataclasses.replace(SCENARIOS["three-robots-partial-fault"], mutant="no-help")
-    from model_check.vectors import simulate
+    from model_check.conformance.vectors import simulate
 
     run = simulate(scenario, 1)
     assert run.first_difference is not None

@@ -12,8 +12,8 @@ vector can fail:
   same state, does not (the log shows every choice, so no other run explains it);
 - a bug made by editing a log shows at the edited tick.
 
-``python -m model_check.vectors [FOLDER]`` writes them (default ``traces/conformance``); the
-same code writes the same bytes.
+``python -m model_check.conformance.vectors [FOLDER]`` writes them (default
+``traces/conformance``); the same code writes the same bytes.
 """
 
 from __future__ import annotations

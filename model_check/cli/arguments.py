@@ -1,9 +1,17 @@
-"""Command-line value types shared by every subcommand: each says what it expected."""
+"""Command-line value types and options shared by the subcommands: each says what it expected."""
 
 from __future__ import annotations
 
 import argparse
 import re
+from typing import NoReturn
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with a bad argument told in one line like every other bad input (exit 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def whole_number(text: str) -> int:
@@ -42,3 +50,19 @@ def seconds(text: str) -> float:
 
 MAX_SECONDS = 1e9
 """About 31 years: more is no bound (and overflows the bench's interval timer)."""
+
+
+def add_bounds(command: argparse.ArgumentParser, states: str) -> None:
+    """The explorer's bounds, shared by check and conform (spec/checking.md section 1)."""
+    command.add_argument("--max-states", type=positive, metavar="N", help=states)
+    command.add_argument("--max-seconds", type=seconds, metavar="S")
+    command.add_argument(
+        "--max-memory",
+        type=positive,
+        metavar="MIB",
+        help="resident size bound (default: the size at start plus 80%% of the memory available)",
+    )
+
+
+class UsageError(Exception):
+    """Bad input that is not a scenario: exit 2 with this message."""

@@ -3,7 +3,7 @@
 Invariants, step properties and deadlock freedom are judged while the explorer expands each
 state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to, and "no
 robot keeps one behaviour forever") is judged on the whole graph afterwards, as lassos
-(``model_check.liveness``). A witness property holds as soon as one step is found, and is
+(``model_check.bfs.liveness``). A witness property holds as soon as one step is found, and is
 violated when the whole graph has none. Every other verdict is ``holds`` only when the
 exploration was exhaustive; a bound that was hit makes it ``unknown`` and names the bound
 (spec/checking.md section 2).
@@ -15,10 +15,10 @@ from array import array
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
+from model_check.bfs.explore import Graph, Successor, explore
+from model_check.bfs.liveness import find_lasso
 from model_check.engine import Bounds, Findings, Lasso, Progress, Stats, Verdict
 from model_check.engine import Status as S
-from model_check.explore import Graph, Successor, explore
-from model_check.liveness import find_lasso
 from model_check.properties import Property
 from reference.model import IDLE, State, initial, is_terminal
 from reference.scenario import Scenario

@@ -18,8 +18,8 @@ from array import array
 from collections import deque
 from collections.abc import Callable, Iterable
 
+from model_check.bfs.explore import Graph
 from model_check.engine import Lasso
-from model_check.explore import Graph
 
 
 def _edges(graph: Graph, label: array, u: int) -> Iterable[tuple[int, int]]:  # type: ignore[type-arg]

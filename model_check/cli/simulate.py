@@ -1,0 +1,138 @@
+"""``help-alliance simulate``: one seeded run of a scenario, its timeline, its trace and log."""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import contextlib
+import os
+import stat
+from collections.abc import Iterator
+from pathlib import Path
+
+from model_check import counterexample
+from model_check.cli.arguments import Parser, UsageError, natural, positive
+from model_check.counterexample import portable
+from model_check.standard import DEFAULT_SCENARIO, ROOT
+from reference import events
+from reference.events import COMPLETABLE, dumps, end_line, header, observe, tick_lines
+from reference.model import Choice, State, initial
+from reference.scenario import load_scenario, size_text
+from reference.simulate import run as simulate
+from reference.simulate import timeline
+from reference.trace import Output, TooLarge, trace_text, trace_to_itf
+
+
+def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
+    sim = sub.add_parser(
+        "simulate",
+        help="run one scenario, print a timeline, write an ITF trace",
+        description="Run a scenario with a seeded environment; print a timeline; "
+        "optionally write the trace as ITF JSON.",
+    )
+    sim.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(DEFAULT_SCENARIO),
+        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(ROOT)})",
+    )
+    sim.add_argument("--seed", type=natural, default=1, help="RNG seed >= 0 (default 1)")
+    sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")
+    sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
+    sim.add_argument("--log", help="write the run here as an event log (JSON Lines, .jsonl)")
+    sim.add_argument("--quiet", action="store_true", help="print only the outcome")
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    # Files are told apart by what they are (device and inode, through links and hard
+    # links), so no output replaces the scenario, the other output or the standard output,
+    # where the timeline and the outcome go.
+    written = {_identity(args.scenario): "the scenario"}
+    with contextlib.suppress(OSError):  # no standard output to tell apart
+        shown = os.fstat(1)
+        if stat.S_ISREG(shown.st_mode) or stat.S_ISFIFO(shown.st_mode):  # not /dev/null
+            written[shown.st_dev, shown.st_ino] = "the standard output"
+    for flag, value in (("--out", args.out), ("--log", args.log)):
+        if value is None:
+            continue
+        if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():
+            raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
+        target = _identity(value)
+        if target in written:
+            raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
+        written[target] = flag
+    ticks = args.ticks or scenario.simulation.ticks
+    final = initial(scenario)
+    taken = 0
+    source = f"help-alliance simulate, seed {args.seed}"
+    # Both files are opened before the run, so a target that cannot be written costs no run,
+    # and both are written as the run goes, so a run of any length needs no memory per tick;
+    # both are finished before either is put in place.
+    outputs: list[Output] = []
+    try:
+        trace_out = log_out = None
+        if args.out is not None:
+            trace_out = Output(args.out, counterexample.MAX_TRACE_BYTES)
+            outputs.append(trace_out)
+        if args.log is not None:
+            log_out = Output(args.log, events.MAX_LOG_BYTES)
+            outputs.append(log_out)
+            log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
+        print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
+
+        def played() -> Iterator[tuple[Choice, State]]:
+            nonlocal final, taken
+            for tick in simulate(scenario, args.seed, ticks):
+                if not args.quiet:
+                    print("\n".join(timeline(scenario, final, tick)))
+                if log_out is not None:
+                    seen = observe(scenario, final, tick.choice, tick.state, tick.sent, True)
+                    for line in tick_lines(scenario, tick.tick, seen):
+                        log_out.write(line)
+                final, taken = tick.state, tick.tick
+                yield tick.choice, tick.state
+
+        if trace_out is None:
+            collections.deque(played(), maxlen=0)
+        else:
+            trace = trace_to_itf(scenario, initial(scenario), played(), source)
+            trace["#meta"]["scenario-file"] = portable(args.scenario, args.out)
+            for piece in trace_text(trace):
+                trace_out.write(piece)
+        if log_out is not None:
+            log_out.write(end_line(taken))
+        for output in outputs:
+            output.finish()
+        for output in outputs:
+            output.place()
+    except TooLarge as e:
+        log = args.log is not None and e.target == Path(args.log)
+        what = "the event log for --log" if log else "the trace for --out"
+        reader = "conform" if log else "replay"
+        raise UsageError(
+            f"--ticks {ticks}: stopped at tick {taken}, {what} would be larger than"
+            f" {size_text(e.limit)}, the most {reader} reads: expected fewer ticks"
+        ) from None
+    finally:
+        for output in outputs:
+            output.discard()
+    if args.log is not None:
+        print(f"event log: {args.log} ({taken} ticks)")
+    left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
+    if args.out is not None:
+        print(f"trace: {args.out} ({taken + 1} states)")
+    if not left:
+        print(f"mission complete at tick {taken}")
+        return 0
+    print(f"mission not complete after {taken} ticks; boxes left: {', '.join(left)}")
+    return 1
+
+
+def _identity(path: str) -> tuple[int, int] | str:
+    """What a path names: its device and inode when it exists, else its real path."""
+    try:
+        info = os.stat(path)
+    except OSError:  # nothing there yet (or a loop of links: opening it names that)
+        return os.path.realpath(path)
+    return info.st_dev, info.st_ino
