@@ -17,6 +17,7 @@ from typing import Any
 
 from model_check.engine import Lasso
 from model_check.standard import ROOT
+from reference.errors import InputError
 from reference.events import Invalid, show, strict_json
 from reference.model import (
     MUTANTS,
@@ -70,7 +71,7 @@ def locate(scenario_file: str, trace: str) -> str | None:
     return None
 
 
-class TraceError(ValueError):
+class TraceError(InputError):
     """A trace file that cannot be read as a trace of this model (exit 2)."""
 
 

@@ -18,8 +18,11 @@ import pytest
 from model_check import counterexample
 from model_check.cli import check as cli_check
 from model_check.cli import main
-from model_check.counterexample import trace_path
+from model_check.cli.arguments import UsageError
+from model_check.conformance.oracle import BoundHit, Divergence
+from model_check.counterexample import TraceError, trace_path
 from reference import events
+from reference.errors import HelpAllianceError, InputError
 from reference.scenario import load_scenario
 from reference.trace import Output
 
@@ -455,3 +458,13 @@ def test_a_refused_check_makes_no_folder(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "a name longer than" in done.stderr
     assert sorted(tmp_path.iterdir()) == [file]
+
+
+def test_bad_input_is_an_input_error_and_nothing_else_is() -> None:
+    """README "Command line": what the user must fix is an InputError (exit 2, one line); a
+    divergence and a bound hit are verdicts, raised on purpose but not input errors."""
+    assert issubclass(UsageError, InputError)
+    assert issubclass(TraceError, InputError)
+    for verdict in (Divergence, BoundHit):
+        assert issubclass(verdict, HelpAllianceError)
+        assert not issubclass(verdict, InputError)

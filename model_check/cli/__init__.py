@@ -17,8 +17,8 @@ import sys
 from typing import Protocol, TextIO
 
 from model_check.cli import bench, check, conform, replay, simulate
-from model_check.cli.arguments import Parser, UsageError
-from model_check.counterexample import TraceError
+from model_check.cli.arguments import Parser
+from reference.errors import InputError
 from reference.events import LogError
 from reference.scenario import ScenarioError
 
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         code = COMMANDS[args.command].run(args)
         sys.stdout.flush()
         return code
-    except (ScenarioError, UsageError, TraceError, LogError) as e:
+    except (InputError, ScenarioError, LogError) as e:  # the last two until they are InputErrors
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # check, conform and bench report Ctrl-C as a bound themselves

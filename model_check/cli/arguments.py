@@ -6,6 +6,8 @@ import argparse
 import re
 from typing import NoReturn
 
+from reference.errors import InputError
+
 
 class Parser(argparse.ArgumentParser):
     """argparse, with a bad argument told in one line like every other bad input (exit 2)."""
@@ -64,5 +66,5 @@ def add_bounds(command: argparse.ArgumentParser, states: str) -> None:
     )
 
 
-class UsageError(Exception):
+class UsageError(InputError):
     """Bad input that is not a scenario: exit 2 with this message."""

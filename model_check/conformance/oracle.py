@@ -26,6 +26,7 @@ from typing import Any
 from model_check.conformance.explain import alternatives, describe_event, reasons
 from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds, rss_mib
+from reference.errors import HelpAllianceError
 from reference.events import (
     COMPLETABLE,
     Event,
@@ -70,7 +71,7 @@ class Node:
 
 
 @dataclass
-class Divergence(Exception):
+class Divergence(HelpAllianceError):
     """The first line of a log that no run of the model explains (spec/conformance.md 3)."""
 
     line: int
@@ -207,7 +208,7 @@ class _Block:
     complete: frozenset[str]
 
 
-class BoundHit(Exception):
+class BoundHit(HelpAllianceError):
     """The oracle hit one of its bounds; the verdict is unknown."""
 
 
