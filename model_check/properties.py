@@ -1,15 +1,18 @@
 """The property catalogue of spec/properties.md, as data.
 
 A property has a name, a kind, the spec section it formalises, a one-line summary, the
-assumption under which it must hold, and its predicate:
+assumption under which it must hold, and its predicate. Its kind says which predicate it has
+and how it is judged (spec/properties.md section 2):
 
 - ``invariant``: ``state(scenario, s)`` holds in every reachable state;
 - ``step``: ``step(scenario, s, choice, s2)`` holds on every transition;
-- ``leads-to``: for every instance ``x``, whenever ``trigger(scenario, s)[x]`` holds,
-  ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is leads-to from
-  the initial state: ``trigger`` is ``None``);
-- ``deadlock``: no reachable state that is not terminal lacks a successor, and no robot keeps
-  one active behaviour forever;
+- ``deadlock``: no reachable state that is not terminal lacks a successor (no predicate);
+- ``eventually``, ``leads-to``: for every instance ``x``, whenever ``trigger(scenario, s)[x]``
+  holds, ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is
+  leads-to from the initial state: ``trigger`` is ``None``);
+- ``recurrence``: for every instance ``x``, no infinite run keeps one class forever: from no
+  state on is ``persists(scenario, s)[x]`` one and the same ``c >= 0`` in every state (-1 is
+  no class);
 - ``witness``: some transition satisfies ``step(scenario, s, choice, s2)``: a behaviour the
   rules must make possible (it holds once one is found, and is violated when the whole
   graph has none).
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 
 from reference.model import (
     ACCEPT,
@@ -53,12 +57,26 @@ PUSHING = (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
 Pred = Callable[[Scenario, State], bool]
 Instances = Callable[[Scenario, State], tuple[bool, ...]]
 StepPred = Callable[[Scenario, State, Choice, State], bool]
+Classes = Callable[[Scenario, State], tuple[int, ...]]
+
+
+class Kind(StrEnum):
+    """How a property is judged (the module's docstring); the values are the words of the
+    table, of ``--list-properties`` and of ``--json``."""
+
+    INVARIANT = "invariant"
+    STEP = "step"
+    DEADLOCK = "deadlock"
+    EVENTUALLY = "eventually"
+    LEADS_TO = "leads-to"
+    RECURRENCE = "recurrence"
+    WITNESS = "witness"
 
 
 @dataclass(frozen=True)
 class Property:
     name: str
-    kind: str
+    kind: Kind
     section: str
     summary: str
     assumption: str = "none"
@@ -67,6 +85,7 @@ class Property:
     step: StepPred | None = None
     trigger: Instances | None = None
     goal: Instances | None = None
+    persists: Classes | None = None
 
 
 # --- helpers over states -----------------------------------------------------------------------
@@ -291,6 +310,11 @@ def answered(sc: Scenario, s: State) -> tuple[bool, ...]:
     )
 
 
+def behaviours(sc: Scenario, s: State) -> tuple[int, ...]:
+    """Per robot: its active behaviour, which no run may keep forever (-1 when idle)."""
+    return tuple(-1 if r.behaviour == IDLE else r.behaviour for r in s.robots)
+
+
 def distinct_priorities(sc: Scenario) -> bool:
     return len({b.priority for b in sc.boxes}) > 1
 
@@ -308,42 +332,42 @@ def preempts(sc: Scenario, s: State, c: Choice, t: State) -> bool:
 CATALOGUE: tuple[Property, ...] = (
     Property(
         "one-active-behaviour",
-        "invariant",
+        Kind.INVARIANT,
         "motivation.md 4",
         "the active slot is the only slot at theta; an idle or crashed robot has none",
         state=one_active_behaviour,
     ),
     Property(
         "motivation-bounded",
-        "invariant",
+        Kind.INVARIANT,
         "motivation.md 3",
         "0 <= m <= theta for every slot of every robot (saturation, D15)",
         state=motivation_bounded,
     ),
     Property(
         "at-most-two-per-task",
-        "invariant",
+        Kind.INVARIANT,
         "decisions.md D2, D11",
         "never more than two robots push one box, never two helpers in joint for one request",
         state=at_most_two_per_task,
     ),
     Property(
         "delivery-within-bound",
-        "invariant",
+        Kind.INVARIANT,
         "world.md 4",
         "no message copy is in flight for longer than d_max ticks",
         state=delivery_within_bound,
     ),
     Property(
         "heavy-box-never-moves-alone",
-        "step",
+        Kind.STEP,
         "world.md 2",
         "a box moves with one pusher strong enough, or with exactly a requester and its helper",
         step=heavy_box_never_moves_alone,
     ),
     Property(
         "help-answered-only-after-reset",
-        "step",
+        Kind.STEP,
         "motivation.md 3.4",
         "no acceptance is sent while the sender's reset for it is in force; every acceptance "
         "puts that reset in force in every robot that receives it",
@@ -351,14 +375,14 @@ CATALOGUE: tuple[Property, ...] = (
     ),
     Property(
         "handshake-in-order",
-        "step",
+        Kind.STEP,
         "handshake.md 2",
         "request, accept, prepared, start, joint push: each step only after the one before",
         step=handshake_in_order,
     ),
     Property(
         "joint-push-held",
-        "step",
+        Kind.STEP,
         "handshake.md 2",
         "a pair that pushes a box jointly keeps pushing it until it is at the wall",
         "as mission-completes, and losses never make a live robot look silent for tau",
@@ -367,14 +391,20 @@ CATALOGUE: tuple[Property, ...] = (
     ),
     Property(
         "no-deadlock",
-        "deadlock",
+        Kind.DEADLOCK,
         "model.md 5",
-        "every state that is not terminal has a successor, and no robot keeps one active "
-        "behaviour forever",
+        "every state that is not terminal has a successor",
+    ),
+    Property(
+        "no-stuck-behaviour",
+        Kind.RECURRENCE,
+        "motivation.md 3.6",
+        "no robot keeps one active behaviour forever",
+        persists=behaviours,
     ),
     Property(
         "every-heavy-box-eventually-shared",
-        "eventually",
+        Kind.EVENTUALLY,
         "decisions.md D2, D11",
         "every heavy box is eventually pushed by exactly two robots",
         "no crash; any two robots that can push at all can push every box together",
@@ -383,7 +413,7 @@ CATALOGUE: tuple[Property, ...] = (
     ),
     Property(
         "every-request-eventually-answered",
-        "leads-to",
+        Kind.LEADS_TO,
         "handshake.md 2",
         "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
         "no crash; any two robots that can push at all can push every box together",
@@ -393,7 +423,7 @@ CATALOGUE: tuple[Property, ...] = (
     ),
     Property(
         "mission-completes",
-        "eventually",
+        Kind.EVENTUALLY,
         "model.md 5",
         "every run ends with every box at the wall",
         "no crash; any two robots that can push at all can push every box together",
@@ -402,7 +432,7 @@ CATALOGUE: tuple[Property, ...] = (
     ),
     Property(
         "priority-preemption-possible",
-        "witness",
+        Kind.WITNESS,
         "motivation.md 3.3",
         "some run has a robot leave an active behaviour for one of higher priority (D6)",
         "boxes of different priorities",

@@ -38,7 +38,7 @@ from model_check.counterexample import (
     write_counterexample,
 )
 from model_check.engine import Bounds
-from model_check.properties import CATALOGUE
+from model_check.properties import BY_NAME, CATALOGUE
 from model_check.standard import CHECKED, SCENARIOS
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, Choice, choices, initial, step
@@ -106,7 +106,7 @@ EXPECTED = {
         "no-help-boost": (),
         "single-help-request": (),
         "no-help": (),
-        "no-give-up": ("no-deadlock",),
+        "no-give-up": ("no-stuck-behaviour",),
         "no-saturation": ("motivation-bounded",),
         "no-inhibition": (),
         "solo-heavy": ("heavy-box-never-moves-alone",),
@@ -261,15 +261,35 @@ def test_matrix_row(scenario: str, mutant: str) -> None:
     assert {status for p, status in got.items() if p not in violated} <= allowed
 
 
+BY_CONSTRUCTION = {"no-deadlock"}
+"""Properties no mutant can break: a mutant changes the rules, never the environment that
+makes them hold (spec/properties.md 3.9, section 5)."""
+
+
 def test_every_property_holds_on_the_model_and_bites() -> None:
-    """The model violates nothing; every mutant is caught; every property catches one."""
-    names = {p.name for p in CATALOGUE}
+    """spec/checking.md section 4: the model violates nothing; every mutant is caught; every
+    property catches one, but those that hold by construction."""
+    names = {p.name for p in CATALOGUE} - BY_CONSTRUCTION
     assert all(EXPECTED[s][""] == () for s in EXPECTED)
     for mutant in MUTANTS:
         assert any(EXPECTED[s][mutant] for s in EXPECTED), f"{mutant} is caught by nothing"
     caught = {p for s in EXPECTED for m in MUTANTS for p in EXPECTED[s][m]}
     assert caught == names, f"never violated: {names - caught}"
     assert set(EXPECTED) == {s for s in CHECKED if not s.endswith("-lossy")}
+
+
+def test_a_recurrence_is_judged_by_its_kind_not_its_name() -> None:
+    """spec/properties.md section 2 (recurrence), spec/checking.md section 3.1: a property of
+    the kind is a search for a cycle inside one class, whatever its name; a property whose
+    states are in no class holds."""
+    sc = load_scenario(SCENARIOS / "two-robots-one-heavy-crash.yaml")
+    stuck = BY_NAME["no-stuck-behaviour"]
+    renamed = dataclasses.replace(stuck, name="renamed")
+    nowhere = dataclasses.replace(stuck, name="nowhere", persists=lambda sc, s: (-1,))
+    _, verdicts = check(dataclasses.replace(sc, mutant="no-give-up"), [renamed, nowhere])
+    assert [v.status for v in verdicts] == [VIOLATED, HOLDS]
+    assert verdicts[0].counterexample is not None
+    assert verdicts[0].counterexample.cycle
 
 
 @pytest.mark.parametrize("scenario", [s for s in CHECKED if s.endswith("-lossy")])
@@ -389,7 +409,7 @@ def test_listings() -> None:
 
 # --- reading a trace (spec/trace-format.md section 4) ----------------------------------------
 SHORT = TRACES / "two-robots-two-heavy.one-active-behaviour.no-inhibition.itf.json"
-LASSO = TRACES / "two-robots-one-heavy-crash.no-deadlock.no-give-up.itf.json"
+LASSO = TRACES / "two-robots-one-heavy-crash.no-stuck-behaviour.no-give-up.itf.json"
 """Real counterexamples to break: the shortest with messages in flight; the shortest lasso."""
 NOT_READ = {"doing", "phase_name", "index", "step", "vars", "format", "format-description"}
 NOT_READ |= {"source", "property", "choice-indices"}

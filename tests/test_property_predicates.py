@@ -1,4 +1,5 @@
-"""The catalogue's predicates bite: each clause rejects a transition that breaks it.
+"""The catalogue against spec/properties.md: its entries, and predicates that bite (each
+clause rejects a transition that breaks it).
 
 The model never breaks these clauses on the standard scenarios, so a clause that could never
 return False would pass the whole matrix of tests/test_check.py unnoticed. Each test takes the
@@ -9,10 +10,11 @@ only that clause is broken, and checks the predicate rejects it.
 
 from __future__ import annotations
 
+import re
 from collections import deque
 from collections.abc import Callable
 
-from model_check.properties import BY_NAME, delivered, pushers, sent, shared
+from model_check.properties import BY_NAME, CATALOGUE, Kind, delivered, pushers, sent, shared
 from reference.model import (
     ACCEPT,
     IDLE,
@@ -33,6 +35,19 @@ from reference.scenario import Scenario, load_scenario
 from .conftest import SCENARIO_DIR
 
 Transition = tuple[State, Choice, State]
+
+
+def test_the_catalogue_is_section_3() -> None:
+    """spec/properties.md section 3 has one entry per property of the catalogue, numbered in
+    order, and section 2 a row per kind."""
+    spec = (SCENARIO_DIR.parent / "properties.md").read_text()
+    entries = re.findall(r"^### 3\.(\d+) `([a-z-]+)`$", spec, re.MULTILINE)
+    assert [int(n) for n, _ in entries] == list(range(1, len(CATALOGUE) + 1))
+    assert sorted(name for _, name in entries) == sorted(p.name for p in CATALOGUE)
+    kinds = spec[spec.index("## 2 Kinds") : spec.index("## 3 The properties")]
+    rows = {"deadlock": "deadlock freedom", "step": "step property", "witness": "reachability"}
+    for kind in Kind:
+        assert f"\n| {rows.get(kind, kind)} |" in kinds, kind
 
 
 def first(sc: Scenario, wanted: Callable[[Scenario, State, Choice, State], bool]) -> Transition:

@@ -1,10 +1,10 @@
 """Checking properties on the explored graph: one exploration, every property judged.
 
 Invariants, step properties and deadlock freedom are judged while the explorer expands each
-state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to, and "no
-robot keeps one behaviour forever") is judged on the whole graph afterwards, as lassos
-(``model_check.bfs.liveness``). A witness property holds as soon as one step is found, and is
-violated when the whole graph has none. Every other verdict is ``holds`` only when the
+state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to and
+recurrence) is judged on the whole graph afterwards, as lassos (``model_check.bfs.liveness``).
+A witness property holds as soon as one step is found, and is violated when the whole graph
+has none. Every other verdict is ``holds`` only when the
 exploration was exhaustive; a bound that was hit makes it ``unknown`` and names the bound
 (spec/checking.md section 2).
 """
@@ -19,8 +19,8 @@ from model_check.bfs.explore import Graph, Successor, explore
 from model_check.bfs.liveness import find_lasso
 from model_check.engine import Bounds, Findings, Lasso, Progress, Stats, Verdict
 from model_check.engine import Status as S
-from model_check.properties import Property
-from reference.model import IDLE, State, initial, is_terminal
+from model_check.properties import Kind, Property
+from reference.model import State, initial, is_terminal
 from reference.scenario import Scenario
 
 HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = S.HOLDS, S.VIOLATED, S.UNKNOWN, S.NOT_APPLICABLE
@@ -57,14 +57,18 @@ def stats(graph: Graph) -> Stats:
     )
 
 
+SAFETY = (Kind.INVARIANT, Kind.STEP, Kind.DEADLOCK)
+
+
 @dataclass
 class _Liveness:
-    """Labels of one leads-to instance, one entry per expanded state (BFS id order)."""
+    """The labelled subgraph of one instance of a liveness property, one label per expanded
+    state (BFS id order), and the states a violating run may start from (None: any)."""
 
     prop: Property
     instance: int
     label: array  # type: ignore[type-arg]
-    starts: list[int]
+    starts: list[int] | None
 
 
 def check(
@@ -76,8 +80,8 @@ def check(
     """Explore ``scenario`` once and judge every property in ``props``."""
     active = [p for p in props if p.applies(scenario)]
     found: dict[str, Verdict] = {}
-    safety = [p for p in active if p.kind in ("invariant", "step", "deadlock")]
-    witnesses = [p for p in active if p.kind == "witness"]
+    safety = [p for p in active if p.kind in SAFETY]
+    witnesses = [p for p in active if p.kind == Kind.WITNESS]
     seen: dict[str, list[int]] = {}  # a witness found: the choice indices that reach it
     s0 = initial(scenario)
     lives: list[_Liveness] = []
@@ -85,7 +89,9 @@ def check(
         if p.goal is not None:
             for x in range(len(p.goal(scenario, s0))):
                 lives.append(_Liveness(p, x, array("b"), [0] if p.trigger is None else []))
-    stuck = [array("b") for _ in scenario.robots] if _named(active, "no-deadlock") else []
+        if p.persists is not None:
+            for x in range(len(p.persists(scenario, s0))):
+                lives.append(_Liveness(p, x, array("b"), None))
 
     def violated(p: Property, path: list[int], detail: str) -> None:
         if p.name not in found:
@@ -99,7 +105,7 @@ def check(
         # One pass over the successors: each safety property is judged on each successor
         # once, and its first violation in choice order is the one kept.
         path: list[int] | None = None
-        undecided = [p for p in safety if p.name not in found and p.kind != "deadlock"]
+        undecided = [p for p in safety if p.name not in found and p.kind != Kind.DEADLOCK]
         looking = [p for p in witnesses if p.name not in seen]
         count = 0
         for k, choice, nxt, v, new in succ:
@@ -124,29 +130,33 @@ def check(
                     violated(p, [*path, k], f"step {len(path) + 1} breaks it")
         stuck_here = not count and not is_terminal(state)
         for p in safety:
-            if p.kind == "deadlock" and p.name not in found and stuck_here:
+            if p.kind == Kind.DEADLOCK and p.name not in found and stuck_here:
                 path = path if path is not None else graph.path(u)
                 violated(p, path, f"state {len(path)} has no successor")
         terminal = is_terminal(state)
-        goals: dict[str, tuple[bool, ...]] = {}  # each predicate once per state, not per instance
+        # Each predicate once per state, not per instance. A leads-to instance's subgraph is
+        # the states outside its goal (label 0); a recurrence instance's is the states of one
+        # class (its label), terminal states outside: a run that ends keeps nothing forever.
+        labels: dict[str, tuple[int, ...]] = {}
         triggers: dict[str, tuple[bool, ...]] = {}
         for live in lives:
             p = live.prop
-            assert p.goal is not None
-            if p.name not in goals:
-                goals[p.name] = p.goal(scenario, state)
+            if p.name not in labels:
+                if p.goal is not None:
+                    labels[p.name] = tuple(-1 if g else 0 for g in p.goal(scenario, state))
+                else:
+                    assert p.persists is not None
+                    classes = p.persists(scenario, state)
+                    labels[p.name] = tuple(-1 for _ in classes) if terminal else classes
                 triggers[p.name] = p.trigger(scenario, state) if p.trigger is not None else ()
-            live.label.append(-1 if goals[p.name][live.instance] else 0)
+            live.label.append(labels[p.name][live.instance])
             if triggers[p.name] and triggers[p.name][live.instance]:
+                assert live.starts is not None
                 live.starts.append(u)
-        for i, label in enumerate(stuck):
-            b = state.robots[i].behaviour
-            label.append(b if b != IDLE and not terminal else -1)
 
     def decided() -> bool:
         return (
             not lives
-            and not stuck
             and all(p.name in found for p in safety)
             and all(p.name in seen for p in witnesses)
         )
@@ -156,23 +166,15 @@ def check(
         _pad(live.label, graph.states)
         if live.prop.name in found:
             continue
-        lasso = find_lasso(graph, live.label, live.starts)
+        starts = range(graph.states) if live.starts is None else live.starts
+        lasso = find_lasso(graph, live.label, starts)
         if lasso is not None:
             what = "ends" if lasso.loop is None else "loops forever"
-            found[live.prop.name] = Verdict(
-                live.prop,
-                VIOLATED,
-                f"a run {what} without the goal (instance {live.instance})",
-                lasso,
-            )
-    for i, label in enumerate(stuck):
-        _pad(label, graph.states)
-        if "no-deadlock" not in found:
-            lasso = find_lasso(graph, label, range(graph.states))
-            if lasso is not None:
-                p = next(p for p in active if p.name == "no-deadlock")
-                name = scenario.robots[i].name
-                found[p.name] = Verdict(p, VIOLATED, f"{name} keeps one behaviour forever", lasso)
+            if live.prop.kind == Kind.RECURRENCE:
+                detail = f"a run keeps one class forever (instance {live.instance})"
+            else:
+                detail = f"a run {what} without the goal (instance {live.instance})"
+            found[live.prop.name] = Verdict(live.prop, VIOLATED, detail, lasso)
     for p in witnesses:
         if p.name in seen:
             detail = f"witness: step {len(seen[p.name])}"
@@ -191,10 +193,6 @@ def check(
         else:
             verdicts.append(Verdict(p, UNKNOWN, f"{graph.stopped} after {graph.states} states"))
     return graph, verdicts
-
-
-def _named(props: Sequence[Property], name: str) -> bool:
-    return any(p.name == name for p in props)
 
 
 def _pad(label: array, n: int) -> None:  # type: ignore[type-arg]

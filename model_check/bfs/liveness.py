@@ -7,7 +7,7 @@ section 3.2), so no fairness filter is needed: any cycle is a legitimate infinit
 
 The search works on a *labelled subgraph*: node ``u`` is in it when ``label[u] >= 0``, and an
 edge ``u -> v`` when ``label[u] == label[v] >= 0``. For ``P ~> Q`` the label is 0 outside
-``Q`` and -1 inside; for "no robot keeps a behaviour forever" it is the robot's behaviour.
+``Q`` and -1 inside; for a recurrence it is the class of the state (a robot's behaviour).
 Strongly connected components come from an iterative Tarjan over the graph's arrays (no
 recursion, no copy of the graph).
 """

@@ -1,7 +1,7 @@
 name: two-robots-one-heavy-crash
 description: >
   r1 may crash at any tick up to 12. Without it the heavy box cannot move: r0 must not wait
-  for help forever but give up after lambda and try again (no-deadlock), while the mission
+  for help forever but give up after lambda and try again (no-stuck-behaviour), while the mission
   properties, whose assumption excludes crashes, do not apply.
 params: {lambda: 20}
 robots:
