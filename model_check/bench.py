@@ -39,6 +39,7 @@ import networkx as nx
 import reference.model
 from model_check.bfs.explore import Graph, explore
 from model_check.bfs.liveness import cyclic_nodes
+from model_check.commands import UsageError
 from model_check.engine import Bounds, rss_mib
 from model_check.standard import SCENARIOS
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
@@ -100,7 +101,8 @@ class Row:
 def run_bench(args: argparse.Namespace) -> int:
     """Run the rungs, print as they finish, then the SCC comparison and the targets.
 
-    Exit code 0, or 130 after Ctrl-C (with the rows finished so far). With ``--json`` the
+    Exit code 0, or 130 after Ctrl-C (with the rows finished so far); a ``--rung`` of no
+    rung is a ``UsageError``. With ``--json`` the
     human-readable report goes to stderr so that stdout is exactly one JSON document.
     """
     out = sys.stderr if args.json else sys.stdout
@@ -114,14 +116,12 @@ def run_bench(args: argparse.Namespace) -> int:
         unknown = [name for name in args.rung if name not in names]
         if unknown:
             scope = f" (--only {args.only} leaves out the others)" if args.only else ""
-            print(
-                f"help-alliance: error: --rung {unknown[0]}: expected a standard scenario's name"
+            raise UsageError(
+                f"--rung {unknown[0]}: expected a standard scenario's name"
                 f" or ladder-rN-bM-dD-lL with N in {_span(LADDER_ROBOTS)}, M in"
                 f" {_span(LADDER_BOXES)}, D in {_span(LADDER_DELAYS)}, L in"
-                f" {_span(LADDER_LOSSES)}{scope}",
-                file=sys.stderr,
+                f" {_span(LADDER_LOSSES)}{scope}"
             )
-            return 2
         rungs = [r for r in rungs if r.scenario.name in args.rung]
     if args.max_rungs is not None:
         rungs = rungs[: args.max_rungs]

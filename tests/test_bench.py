@@ -14,6 +14,7 @@ import pytest
 
 from model_check.bench import ladder_rungs, run_bench
 from model_check.cli.bench import add_parser
+from model_check.commands import UsageError
 from reference.scenario import Scenario, parse_scenario
 
 FIELDS = {
@@ -95,10 +96,9 @@ def test_bench_runs_the_rungs_named(capsys: pytest.CaptureFixture[str]) -> None:
         "ladder-r2-b1-d0-l1",
     ]
     assert "the model compiled (mypyc)" in out or "the model as Python source" in out
-    assert run_bench(bench_args("--rung", "ladder-r9-b1-d0-l0")) == 2
-    err = capsys.readouterr().err
-    assert "--rung ladder-r9-b1-d0-l0: expected a standard scenario's name" in err
-    assert "N in 2..4" in err
+    with pytest.raises(UsageError, match=r"N in 2\.\.4") as refused:
+        run_bench(bench_args("--rung", "ladder-r9-b1-d0-l0"))
+    assert "--rung ladder-r9-b1-d0-l0: expected a standard scenario's name" in str(refused.value)
 
 
 def _yaml(sc: Scenario) -> str:

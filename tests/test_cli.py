@@ -15,10 +15,9 @@ from typing import Any
 
 import pytest
 
-from model_check import counterexample
-from model_check.cli import check as cli_check
+from model_check import commands, counterexample
 from model_check.cli import main
-from model_check.cli.arguments import UsageError
+from model_check.commands import UsageError
 from model_check.conformance.oracle import BoundHit, Divergence
 from model_check.counterexample import TraceError, trace_path
 from reference import events
@@ -428,14 +427,14 @@ def test_a_counterexample_that_cannot_be_written_loses_no_verdict(
 ) -> None:
     """spec/checking.md section 5: a disk that fills while counterexamples are written costs
     those files, not the verdicts: every verdict is printed, then the error, exit 2."""
-    written = cli_check.write_counterexample
+    written = commands.write_counterexample
 
     def full(path: Path, *rest: Any) -> Any:
         if "mission-completes" in path.name:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return written(path, *rest)
 
-    monkeypatch.setattr(cli_check, "write_counterexample", full)
+    monkeypatch.setattr(commands, "write_counterexample", full)
     assert main(["check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--quiet"]) == 2
     shown = capsys.readouterr()
     (verdict,) = [ln for ln in shown.out.splitlines() if ln.startswith("  mission-completes")]

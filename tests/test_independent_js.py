@@ -37,4 +37,4 @@ def test_the_javascript_implementation_conforms(path: Path, seed: int) -> None:
     scenario = load_scenario(path)
     log = parse_log(done.stdout, scenario, f"{path.stem}.seed{seed}.jsonl")
     verdict = conform(scenario, log, Bounds(max_seconds=120))
-    assert verdict.status == "conforms", "\n".join(verdict.report(f"{path.stem} seed {seed}"))
+    assert verdict.status == "conforms", verdict

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from model_check.cli import main
 from model_check.conformance import oracle as oracle_module
+from model_check.conformance.explain import divergence_lines
 from model_check.conformance.oracle import (
     Divergence,
     Oracle,
@@ -93,10 +94,10 @@ def test_every_scenario_has_conforming_and_diverging_vectors() -> None:
 def test_every_vector_gets_its_expected_verdict(row: dict[str, Any]) -> None:
     scenario = load_scenario(ROOT / row["scenario"])
     verdict = conform(scenario, read_log(FOLDER / row["log"], scenario), Bounds(max_seconds=120))
-    assert verdict.status == row["verdict"], verdict.report(row["log"])
+    assert verdict.status == row["verdict"], verdict
     if row["verdict"] == "diverges":
         assert verdict.divergence is not None
-        assert verdict.divergence.tick == row["tick"], verdict.report(row["log"])
+        assert verdict.divergence.tick == row["tick"], verdict
         assert verdict.divergence.why, "a divergence says why"
 
 
@@ -109,7 +110,7 @@ def test_the_example_of_the_spec_is_the_oracles_own_words() -> None:
     log = FOLDER / "three-robots-one-heavy.missing-reset.jsonl"
     verdict = conform(THREE, read_log(log, THREE))
     assert verdict.divergence is not None
-    assert verdict.divergence.report() == quoted
+    assert divergence_lines(verdict.divergence) == quoted
 
 
 def _full_log(scenario: Scenario, seed: int) -> list[dict[str, Any]]:
@@ -169,7 +170,7 @@ def test_a_huge_silent_stretch_conforms(wide: int, complete: list[str], gaps: An
     log = parse_log("".join(dumps(x) for x in lines).encode(), sc)
     oracle = Oracle(sc, log.complete, log.gaps, Bounds(max_states=10**5), wide=wide)
     verdict = oracle.finish(log.end, log.end_line)
-    assert (verdict.status, verdict.ticks) == ("conforms", LONG), verdict.report("log")
+    assert (verdict.status, verdict.ticks) == ("conforms", LONG), verdict
 
 
 def test_a_line_after_a_huge_silent_stretch_is_judged() -> None:
@@ -289,7 +290,7 @@ def test_breadth_first_the_oracle_holds_a_few_ticks_of_a_long_log(tmp_path: Path
             assert len(oracle._blocks) <= 3, line
         assert log.end is not None
         verdict = oracle.finish(log.end, log.end_line)
-    assert (verdict.status, verdict.ticks) == ("conforms", 3000), verdict.report("log")
+    assert (verdict.status, verdict.ticks) == ("conforms", 3000), verdict
     for node in oracle.frontier.values():
         run: Any = node
         ticks = 0
@@ -375,7 +376,7 @@ def test_identical_lines_are_judged_as_one_event() -> None:
     two, many = verdicts
     assert two.divergence is not None
     assert many.divergence is not None
-    assert many.divergence.report() == two.divergence.report()
+    assert divergence_lines(many.divergence) == divergence_lines(two.divergence)
     assert many.divergence.line == at + 2
     tally = _Tally(copied)
     assert len(tally.numbers) == 1
@@ -435,7 +436,7 @@ def test_every_run_of_the_model_conforms(data: st.DataObject) -> None:
         header["gaps"] = [[gap[0], gap[0] + gap[1]]]
     kept = [x for x in lines[1:-1] if x["kind"] not in hidden or data.draw(st.booleans())]
     verdict = judge(scenario, [header, *kept, lines[-1]], Bounds(max_seconds=30))
-    assert verdict.status in ("conforms", "unknown"), verdict.report("log")
+    assert verdict.status in ("conforms", "unknown"), verdict
     assert end == verdict.ticks or verdict.status == "unknown"
 
 
@@ -517,7 +518,7 @@ def test_conform_never_calls_a_contradiction_conforming(data: st.DataObject) -> 
     if tick is None:
         return
     verdict = judge(scenario, lines)
-    assert verdict.status == "diverges", (how, verdict.report("log"))
+    assert verdict.status == "diverges", (how, verdict)
     assert verdict.divergence is not None
     assert verdict.divergence.tick == tick
 

@@ -6,8 +6,6 @@ import argparse
 import re
 from typing import NoReturn
 
-from reference.errors import InputError
-
 
 class Parser(argparse.ArgumentParser):
     """argparse, with a bad argument told in one line like every other bad input (exit 2)."""
@@ -64,7 +62,3 @@ def add_bounds(command: argparse.ArgumentParser, states: str) -> None:
         metavar="MIB",
         help="resident size bound (default: the size at start plus 80%% of the memory available)",
     )
-
-
-class UsageError(InputError):
-    """Bad input that is not a scenario: exit 2 with this message."""

@@ -3,13 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
+from model_check import commands, render
 from model_check.cli.arguments import Parser, add_bounds
-from model_check.conformance.oracle import conform, conform_trace
-from model_check.engine import Bounds, default_memory_mib
-from reference.events import open_log
-from reference.scenario import load_scenario
 
 
 def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
@@ -28,16 +24,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
-    memory = args.max_memory or default_memory_mib()
-    bounds = Bounds(args.max_states, None, args.max_seconds, memory)
-    if args.log.endswith(".itf.json"):
-        verdict = conform_trace(scenario, args.log)
-    else:
-        with open_log(args.log, scenario) as log:  # judged as it is read, within the bounds
-            verdict = conform(scenario, log, bounds)
-    if args.json:
-        print(json.dumps({"log": args.log, "scenario": scenario.name, **verdict.to_json()}))
-    else:
-        print("\n".join(verdict.report(args.log)))
-    return verdict.exit_code
+    bounds = commands.bounds(args.max_states, None, args.max_seconds, args.max_memory)
+    report = commands.conform_file(args.scenario, args.log, bounds)
+    print(render.conform_json(report) if args.json else "\n".join(render.conform_text(report)))
+    return report.exit_code

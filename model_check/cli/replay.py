@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from model_check import commands, render
 from model_check.cli.arguments import Parser
-from model_check.counterexample import confirm, load_trace, print_path, read_run
 
 
 def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
@@ -21,16 +21,6 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario, trace = load_trace(args.trace, args.scenario)
-    problems = confirm(scenario, trace, args.trace)
-    states = trace["states"]
-    if not args.quiet and not problems:
-        run = read_run(scenario, trace, args.trace)
-        print("\n".join(print_path(scenario, run.states, run.steps)))
-    if problems:
-        print(f"{args.trace}: diverges: {problems[0]}")
-        return 1
-    loop = trace.get("loop")
-    closes = "" if loop is None else f", and the loop back to state {loop}"
-    print(f"{args.trace}: confirmed: {len(states) - 1} steps{closes} (scenario {scenario.name})")
-    return 0
+    report = commands.replay_file(args.trace, args.scenario)
+    print("\n".join(render.replay_text(report, args.quiet)))
+    return report.exit_code

@@ -11,7 +11,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from model_check import counterexample
-from model_check.cli.arguments import Parser, UsageError, natural, positive
+from model_check.cli.arguments import Parser, natural, positive
+from model_check.commands import UsageError
 from model_check.counterexample import portable
 from model_check.standard import DEFAULT_SCENARIO, ROOT
 from reference import events

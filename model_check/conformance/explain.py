@@ -35,7 +35,21 @@ from reference.scenario import Scenario
 from reference.simulate import describe_factors, describe_message
 
 if TYPE_CHECKING:
-    from model_check.conformance.oracle import Node, _Candidate, _Failure
+    from model_check.conformance.oracle import Divergence, Node, _Candidate, _Failure
+
+
+def divergence_lines(d: Divergence) -> list[str]:
+    """The divergence as the command line prints it: where, what the log says, what the
+    model allows there, and why."""
+    at = f"{d.where} {d.line}" + (f" (tick {d.tick})" if d.where == "line" else "")
+    out = [f"diverges at {at}: {d.says}"]
+    if d.allowed:
+        out.append("  the model allows there:")
+        out.extend(f"    - {a}" for a in d.allowed)
+    if d.why:
+        out.append("  why:")
+        out.extend(f"    {w}" for w in d.why)
+    return out
 
 
 def describe_event(sc: Scenario, ev: Event) -> str:

@@ -10,7 +10,7 @@ search. It knows no rule of the model; its explanations read the factors ``step`
 
 ``Oracle(scenario).feed(line)`` takes the log's lines one by one (as JSON objects) and raises
 :class:`Divergence` at the first that no run of the model explains; ``finish(end)`` returns
-the :class:`Verdict`.
+the :class:`ConformVerdict`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,12 @@ from dataclasses import dataclass
 from itertools import groupby
 from typing import Any
 
-from model_check.conformance.explain import alternatives, describe_event, reasons
+from model_check.conformance.explain import (
+    alternatives,
+    describe_event,
+    divergence_lines,
+    reasons,
+)
 from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds, rss_mib
 from reference.errors import HelpAllianceError
@@ -83,32 +88,11 @@ class Divergence(HelpAllianceError):
     where: str = "line"  # "state" for an ITF trace
 
     def __str__(self) -> str:
-        return "\n".join(self.report())
-
-    def report(self) -> list[str]:
-        at = f"{self.where} {self.line}" + (f" (tick {self.tick})" if self.where == "line" else "")
-        out = [f"diverges at {at}: {self.says}"]
-        if self.allowed:
-            out.append("  the model allows there:")
-            out.extend(f"    - {a}" for a in self.allowed)
-        if self.why:
-            out.append("  why:")
-            out.extend(f"    {w}" for w in self.why)
-        return out
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            self.where: self.line,
-            "tick": self.tick,
-            "says": self.says,
-            "allowed": self.allowed,
-            "why": self.why,
-            "frontier_before": self.runs,
-        }
+        return "\n".join(divergence_lines(self))
 
 
 @dataclass
-class Verdict:
+class ConformVerdict:
     """What the oracle says of a log: ``conforms``, ``diverges`` or ``unknown`` (a bound)."""
 
     status: str
@@ -123,35 +107,6 @@ class Verdict:
     @property
     def exit_code(self) -> int:
         return {"conforms": 0, "diverges": 1}.get(self.status, 2)
-
-    def report(self, log: str) -> list[str]:
-        if self.divergence is not None:
-            return [
-                f"{log}: {line}" if i == 0 else line
-                for i, line in enumerate(self.divergence.report())
-            ]
-        if self.status == "unknown":
-            return [
-                f"{log}: unknown: a bound was hit ({self.bound}); judged up to tick {self.ticks}"
-            ]
-        ends = "1 model state" if self.end_states == 1 else f"{self.end_states} model states"
-        return [
-            f"{log}: conforms: {self.ticks} ticks, a run of the model explains every line "
-            f"({ends} at the end; widest search {self.widest} states, {self.steps} model "
-            f"steps, {self.seconds:.2f} s)"
-        ]
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "verdict": self.status,
-            "ticks": self.ticks,
-            "end_states": self.end_states,
-            "widest_frontier": self.widest,
-            "model_steps": self.steps,
-            "seconds": round(self.seconds, 3),
-            "divergence": self.divergence.to_json() if self.divergence else None,
-            "bound": self.bound,
-        }
 
 
 @dataclass
@@ -282,7 +237,7 @@ class Oracle:
             self._close(line.tick - 1, line.number)
         self._open.append(line)
 
-    def finish(self, end: int, end_line: int | None = None) -> Verdict:
+    def finish(self, end: int, end_line: int | None = None) -> ConformVerdict:
         """Judge every tick up to ``end``; the verdict. A divergence is returned, not raised;
         ``LogError`` when a fed event lies past ``end``."""
         beyond = [ln for ln in self._open if ln.tick > end]
@@ -302,8 +257,8 @@ class Oracle:
 
     def _verdict(
         self, status: str, divergence: Divergence | None = None, bound: str | None = None
-    ) -> Verdict:
-        return Verdict(
+    ) -> ConformVerdict:
+        return ConformVerdict(
             status,
             self.tick,
             len(self.frontier) if status == "conforms" else 0,
@@ -623,7 +578,7 @@ def _judge(
     return failure, wrong
 
 
-def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> Verdict:
+def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> ConformVerdict:
     """Judge a log (spec/conformance.md section 2): a :class:`Log` read whole, or one being
     read, line by line as it is judged, within the bounds (``LogError`` on a bad line)."""
     oracle = Oracle(scenario, log.complete, log.gaps, bounds)
@@ -640,7 +595,7 @@ def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds())
     return oracle.finish(log.end, log.end_line)
 
 
-def conform_trace(scenario: Scenario, path: str) -> Verdict:
+def conform_trace(scenario: Scenario, path: str) -> ConformVerdict:
     """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2)."""
     started = time.monotonic()
     trace = read_trace(path)
@@ -648,11 +603,11 @@ def conform_trace(scenario: Scenario, path: str) -> Verdict:
     ticks = len(trace["states"]) - 1
     elapsed = time.monotonic() - started
     if not problems:
-        return Verdict("conforms", ticks, 1, 1, ticks, elapsed)
+        return ConformVerdict("conforms", ticks, 1, 1, ticks, elapsed)
     # confirm's problems read "step t: ...", "loop: ..." or "state 0 is not ..."
     head, _, text = problems[0].partition(": ")
     words = head.split()
     state = int(words[1]) if len(words) == 2 and words[1].isdigit() else 0
     says = text if text and head != problems[0] else problems[0]
     divergence = Divergence(state, state, says, [], [], 1, where="state")
-    return Verdict("diverges", ticks, 0, 1, ticks, elapsed, divergence)
+    return ConformVerdict("diverges", ticks, 0, 1, ticks, elapsed, divergence)

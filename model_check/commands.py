@@ -1,0 +1,192 @@
+"""What ``check``, ``conform`` and ``replay`` do, as functions: plain values in, report records
+(``model_check.report``) out.
+
+The command line (``model_check.cli``) parses its arguments into these calls, in order, and
+renders what they return; the decisions are made here: which properties and scenarios, what
+``--out`` must be before a long run, which engine runs, what is written, and the exit code.
+Bad input is refused with an ``InputError`` (exit 2) before anything long runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from model_check.conformance.oracle import conform, conform_trace
+from model_check.counterexample import (
+    confirm,
+    load_trace,
+    read_run,
+    trace_path,
+    write_counterexample,
+)
+from model_check.engine import Bounds, Engine, Progress, Status, Verdict, default_memory_mib
+from model_check.properties import BY_NAME, CATALOGUE, Property
+from model_check.report import CheckReport, ConformReport, Judged, ReplayReport, Written
+from model_check.standard import CHECKED, SCENARIOS
+from reference.errors import InputError
+from reference.events import open_log
+from reference.model import MUTANTS
+from reference.scenario import Scenario, load_scenario
+
+
+class UsageError(InputError):
+    """Bad input that is not a scenario, a trace or a log: a flag, an output path."""
+
+
+def bounds(
+    max_states: int | None,
+    max_depth: int | None,
+    max_seconds: float | None,
+    max_memory_mib: int | None,
+) -> Bounds:
+    """The bounds asked for; without a memory bound, the one the machine can afford."""
+    return Bounds(max_states, max_depth, max_seconds, max_memory_mib or default_memory_mib())
+
+
+# --- check ---------------------------------------------------------------------------------
+def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Property]:
+    """The properties named (default: the catalogue), once the mutant is known to exist."""
+    if mutant is not None and mutant not in MUTANTS:
+        raise UsageError(f"--mutant {mutant}: expected one of {', '.join(MUTANTS)}")
+    names = names or [p.name for p in CATALOGUE]
+    unknown = [n for n in names if n not in BY_NAME]
+    if unknown:
+        raise UsageError(
+            f"--property {unknown[0]}: expected one of {', '.join(BY_NAME)} (--list-properties)"
+        )
+    return [BY_NAME[n] for n in names]
+
+
+def check_files(files: Sequence[str]) -> list[str]:
+    """The scenario files to check: those given, or the standard set."""
+    return list(files) or [str(SCENARIOS / f"{name}.yaml") for name in CHECKED]
+
+
+def left_out() -> list[str]:
+    """The standard scenarios the standard set leaves out (millions of states)."""
+    return sorted(p.stem for p in SCENARIOS.glob("*.yaml") if p.stem not in CHECKED)
+
+
+def load_scenarios(files: Sequence[str], mutant: str | None) -> list[tuple[str, Scenario]]:
+    """Every scenario, loaded before any runs, with the mutant; each scenario once, since
+    their counterexamples would overwrite each other."""
+    loaded = [load_scenario(f) for f in files]
+    if mutant:
+        loaded = [dataclasses.replace(s, mutant=mutant) for s in loaded]
+    named: dict[str, str] = {}
+    for file, scenario in zip(files, loaded, strict=True):
+        if scenario.name in named:
+            raise UsageError(
+                f"{file}: scenario {scenario.name} again (as in {named[scenario.name]}):"
+                " expected each scenario once"
+            )
+        named[scenario.name] = file
+    return list(zip(files, loaded, strict=True))
+
+
+def prepare_out(
+    out: str, scenarios: Sequence[tuple[str, Scenario]], props: Sequence[Property]
+) -> Path:
+    """The counterexample folder, made once every file that could go in it has been looked
+    at: all of it now, not after an hour of exploring, and a refusal leaves no folder."""
+    if not out:  # Path("") would be the current folder
+        raise UsageError("--out '': expected a folder name, found an empty one")
+    folder = Path(out)
+    there = next(p for p in (folder, *folder.absolute().parents) if p.is_dir())
+    longest = os.pathconf(there, "PC_NAME_MAX")
+    for _, scenario in scenarios:
+        for p in props:
+            target = trace_path(folder, scenario, p.name)
+            found = in_the_way(target, longest)
+            if found is not None:
+                raise UsageError(
+                    f"--out {folder}: expected a regular file or nothing at {target}, where a"
+                    f" counterexample of {p.name} would go, found {found}"
+                )
+    writable_folder(folder, "--out")
+    return folder
+
+
+def writable_folder(folder: Path, flag: str) -> None:
+    """Make ``folder`` if need be and try writing in it, or say why it cannot be written."""
+    if folder.is_symlink() and not folder.exists():
+        raise UsageError(f"{flag} {folder}: expected a folder, found a symbolic link to nothing")
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{flag} {folder}: expected a folder, found a file")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise UsageError(f"{flag} {folder}: cannot write there: {e.strerror or e}") from None
+
+
+def in_the_way(target: Path, longest: int) -> str | None:
+    """What keeps a counterexample from being written to ``target`` after a long run, if
+    anything: it is looked at before the run, so that no verdict is lost to it."""
+    if len(os.fsencode(target.name)) > longest:
+        return f"a name longer than the {longest} bytes a file name may have here"
+    if target.is_symlink():
+        return "a symbolic link"  # to a pipe, a device or nowhere: written through, not replaced
+    if not target.exists() or target.is_file():
+        return None
+    return "a folder" if target.is_dir() else "a pipe, a device or a socket"
+
+
+def check_scenario(
+    engine: Engine,
+    file: str,
+    scenario: Scenario,
+    props: Sequence[Property],
+    bounds: Bounds,
+    out: Path,
+    progress: Progress | None = None,
+) -> CheckReport:
+    """Run ``engine`` on one scenario and write each violation's counterexample to ``out``."""
+    findings = engine.run(scenario, props, bounds, progress)
+    judged = tuple(_judge(file, scenario, v, out) for v in findings.verdicts)
+    return CheckReport(file, scenario, findings, judged)
+
+
+def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
+    if v.status != Status.VIOLATED or v.counterexample is None:
+        return Judged(v)
+    path = trace_path(out, scenario, v.prop.name)
+    try:
+        states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
+    except OSError as e:  # a disk that fills up on the way: the verdicts still stand
+        return Judged(v, unwritten=f"{e.filename or path}: {e.strerror or e}")
+    return Judged(v, Written(path, states, steps, v.counterexample.loop))
+
+
+def unwritten(reports: Sequence[CheckReport]) -> UsageError | None:
+    """The error to end with when a counterexample could not be written (exit 2)."""
+    missing = [j.unwritten for r in reports for j in r.judged if j.unwritten is not None]
+    if not missing:
+        return None
+    return UsageError(
+        f"{missing[0]}: {len(missing)} counterexample(s) not written (the verdicts printed stand)"
+    )
+
+
+# --- conform and replay ----------------------------------------------------------------------
+def conform_file(scenario_file: str, log: str, bounds: Bounds) -> ConformReport:
+    """Judge an event log, or an ITF trace (a name ending in ``.itf.json``), of a run."""
+    scenario = load_scenario(scenario_file)
+    if log.endswith(".itf.json"):
+        verdict = conform_trace(scenario, log)
+    else:
+        with open_log(log, scenario) as reader:  # judged as it is read, within the bounds
+            verdict = conform(scenario, reader, bounds)
+    return ConformReport(log, scenario.name, verdict)
+
+
+def replay_file(trace: str, scenario_file: str | None) -> ReplayReport:
+    """Replay a trace through the model of the scenario it names (or ``scenario_file``)."""
+    scenario, data = load_trace(trace, scenario_file)
+    problems = confirm(scenario, data, trace)
+    return ReplayReport(trace, scenario, read_run(scenario, data, trace), problems)
