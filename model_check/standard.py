@@ -82,7 +82,10 @@ def simulate_digests(scenario_name: str, seed: int) -> dict[str, str]:
                     str(log),
                 ]
             )
+        # The timeline names the scenario by its path: the checkout's folder is left out of
+        # the digest, as the temporary files are, so the pins hold in every checkout.
         timeline = shown.getvalue().replace(str(trace), "TRACE").replace(str(log), "LOG")
+        timeline = timeline.replace(str(ROOT), "ROOT")
         return {
             "trace": hashlib.sha256(trace.read_bytes()).hexdigest(),
             "log": hashlib.sha256(log.read_bytes()).hexdigest(),
