@@ -13,7 +13,7 @@ import dataclasses
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from model_check.engine import Lasso
 from model_check.standard import ROOT
@@ -268,47 +268,87 @@ def _run(scenario: Scenario, trace: dict[str, Any]) -> Run:
     return dataclasses.replace(run, loop=loop, back=back)
 
 
-def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[str]:
-    """Replay ``trace`` through the model; the problems found (empty: every step confirmed)."""
+class Wrong(NamedTuple):
+    """The first field of a trace that is not what the model has or allows there: its full
+    path, what the model expected, what the trace has, and the words that name it (with
+    the next few fields found wrong, for a state)."""
+
+    field: str
+    expected: str
+    found: str
+    text: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Problem:
+    """Where a trace leaves the model (spec/checking.md section 5), as ``confirm`` finds it."""
+
+    step: int | None  # 0: the initial state; t: step t; None: the step that closes the loop
+    context: str  # what is wrong there: "the model reaches another state 3"
+    field: str  # the full field path of the first wrong field: "states[3].channel[0].age"
+    expected: str  # what the model has or allows there
+    found: str  # what the trace has
+    detail: str  # the wrong fields in words, the first few of a state
+
+    @property
+    def message(self) -> str:
+        """The one line ``replay`` prints after "diverges: "."""
+        at = "" if self.step == 0 else "loop: " if self.step is None else f"step {self.step}: "
+        return f"{at}{self.context}: {self.detail}"
+
+
+def _problem(step: int | None, context: str, wrong: Wrong) -> Problem:
+    return Problem(step, context, wrong.field, wrong.expected, wrong.found, wrong.text)
+
+
+def confirm(scenario: Scenario, trace: dict[str, Any], path: str) -> list[Problem]:
+    """Replay ``trace`` through the model; the problems found (empty: every step confirmed),
+    the first one only: a trace that leaves the model is not followed further."""
     run = read_run(scenario, trace, path)
     states, records = run.states, trace["states"]
     start = initial(scenario)
     if states[0] != start:
         differ = _differences(scenario, start, records, 0)
-        return [f"state 0 is not the initial state of the scenario: {differ}"]
+        return [_problem(0, "state 0 is not the initial state of the scenario", differ)]
     for t, choice in enumerate(run.steps, 1):
         if choice not in choices(scenario, states[t - 1]):
             why = no_such_choice(scenario, states[t - 1], choice, f"states[{t}].#meta.choice")
-            return [f"step {t}: the environment has no such choice in state {t - 1}: {why}"]
+            return [_problem(t, f"the environment has no such choice in state {t - 1}", why)]
         reached = step(scenario, states[t - 1], choice)
         if reached != states[t]:
             differ = _differences(scenario, reached, records, t)
-            return [f"step {t}: the model reaches another state {t}: {differ}"]
+            return [_problem(t, f"the model reaches another state {t}", differ)]
     if run.loop is not None and run.back is not None:
         if run.back not in choices(scenario, states[-1]):
             why = no_such_choice(scenario, states[-1], run.back, "#meta.loop-choice")
-            return [f"loop: the environment has no such choice in the last state: {why}"]
+            return [_problem(None, "the environment has no such choice in the last state", why)]
         back = step(scenario, states[-1], run.back)
         if back != states[run.loop]:
             differ = _differences(scenario, back, records, run.loop)
-            return [f"loop: the last state does not lead back to state {run.loop}: {differ}"]
+            context = f"the last state does not lead back to state {run.loop}"
+            return [_problem(None, context, differ)]
     return []
 
 
-def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str) -> str:
+def _expected(field: str, expected: str, found: str) -> Wrong:
+    return Wrong(field, expected, found, f"{field}: expected {expected}, found {found}")
+
+
+def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str) -> Wrong:
     """Why ``choice``, at field path ``where``, is none of the choices of ``state``: the first
     item it gets wrong against ``options`` (spec/model.md section 4). ``choices`` decides;
     this only names the field."""
     if is_terminal(state):
-        return f"{where}: expected no choice, found one: the mission is over in that state"
+        return _expected(where, "no choice", "one: the mission is over in that state")
     opts = options(scenario, state)
     for name in Choice._fields:
         picked = getattr(choice, name)
         for k in range(1, len(picked)):
             if picked[k] <= picked[k - 1]:
-                return (
-                    f"{where}.{name}[{k}]: expected indices in increasing order without"
-                    f" repeats, found {show(picked[k])} after {show(picked[k - 1])}"
+                return _expected(
+                    f"{where}.{name}[{k}]",
+                    "indices in increasing order without repeats",
+                    f"{show(picked[k])} after {show(picked[k - 1])}",
                 )
     faults = dict(opts.faults)
     found = dict(opts.found)
@@ -325,7 +365,7 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
         for k, x in enumerate(getattr(choice, name)):
             if x not in allowed:
                 listed = f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
-                return f"{where}.{name}[{k}]: expected {what} ({listed}{why_none}), found {show(x)}"
+                return _expected(f"{where}.{name}[{k}]", f"{what} ({listed}{why_none})", show(x))
     musts = (
         ("faults", faults, "fault {} in it (it is forced in this tick)"),
         ("found", found, "robot {} in it (its search must end in this tick)"),
@@ -333,21 +373,23 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
     for name, forced, what in musts:
         for x, must in forced.items():
             if must and x not in getattr(choice, name):
-                return f"{where}.{name}: expected {what.format(x)}, found it missing"
+                return _expected(f"{where}.{name}", what.format(x), "it missing")
     for k, x in enumerate(choice.lose):
         if x in choice.deliver:
-            return f"{where}.lose[{k}]: expected a copy not delivered too, found {x}, in deliver"
+            return _expected(f"{where}.lose[{k}]", "a copy not delivered too", f"{x}, in deliver")
     if len(choice.lose) > opts.losses_left:
-        return (
-            f"{where}.lose: expected at most {_count(opts.losses_left, 'copy', 'copies')} lost"
-            f" (what is left of the loss budget), found {len(choice.lose)}"
+        return _expected(
+            f"{where}.lose",
+            f"at most {_count(opts.losses_left, 'copy', 'copies')} lost"
+            " (what is left of the loss budget)",
+            str(len(choice.lose)),
         )
     for x, can_hold, can_lose in opts.copies:
         if not can_hold and x not in choice.deliver and x not in choice.lose:
             fates = "delivered or lost" if can_lose else "delivered"
-            return f"{where}: expected copy {x} {fates} (it is at its delay bound), found it held"
+            return _expected(where, f"copy {x} {fates} (it is at its delay bound)", "it held")
     listed = _count(len(choices(scenario, state)), "choice", "choices")
-    return f"{where}: expected a choice of that state ({listed} in all), found another"
+    return _expected(where, f"a choice of that state ({listed} in all)", "another")
 
 
 def _count(n: int, one: str, many: str) -> str:
@@ -358,11 +400,11 @@ MAX_DIFFERENCES = 3
 """A divergence names this many differing fields at most, so its message stays one short line."""
 
 
-def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -> str:
+def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -> Wrong:
     """The first few fields of the recorded ``records[t]`` that differ from the model's state
     ``model``, each by its full field path in the trace (``states[t]....``) with both values:
     lists of equal length item by item, so one changed item is named alone."""
-    found: list[str] = []
+    found: list[Wrong] = []
 
     def walk(a: Any, b: Any, path: str) -> None:
         if len(found) >= MAX_DIFFERENCES:
@@ -378,9 +420,14 @@ def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -
         elif isinstance(a, list) and isinstance(b, list):
             # Both lists whole would make a line of thousands of characters (a channel).
             had = _count(len(b), "item", "items")
-            found.append(f"{path} has {had} in the trace, {len(a)} in the model")
+            text = f"{path} has {had} in the trace, {len(a)} in the model"
+            found.append(Wrong(path, _count(len(a), "item", "items"), had, text))
         elif a != b:
-            found.append(f"{path} is {show(b)} in the trace, {show(a)} in the model")
+            text = f"{path} is {show(b)} in the trace, {show(a)} in the model"
+            found.append(Wrong(path, show(a), show(b), text))
 
     walk(state_to_itf(scenario, model, t), records[t], f"states[{t}]")
-    return "; ".join(found) or "they differ"
+    if not found:
+        return Wrong(f"states[{t}]", "the model's state", "another", "they differ")
+    first = found[0]
+    return first._replace(text="; ".join(w.text for w in found))

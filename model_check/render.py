@@ -168,7 +168,7 @@ def _divergence(d: Divergence) -> dict[str, Any]:
 def replay_text(report: ReplayReport, quiet: bool) -> list[str]:
     """The trace's timeline (unless ``quiet``), then whether every step is confirmed."""
     if report.problems:
-        return [f"{report.trace}: diverges: {report.problems[0]}"]
+        return [f"{report.trace}: diverges: {report.problems[0].message}"]
     run = report.run
     # Not quiet, a trace of no step shows its empty timeline as an empty line.
     lines = [] if quiet else print_path(report.scenario, run.states, run.steps) or [""]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from model_check.conformance.oracle import ConformVerdict
-from model_check.counterexample import Run
+from model_check.counterexample import Problem, Run
 from model_check.engine import Findings, Status, Verdict
 from reference.model import Choice, State
 from reference.scenario import Scenario
@@ -86,7 +86,7 @@ class ReplayReport:
     trace: str
     scenario: Scenario
     run: Run
-    problems: list[str]
+    problems: list[Problem]
 
     @property
     def exit_code(self) -> int:

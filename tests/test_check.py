@@ -706,8 +706,10 @@ def test_an_impossible_choice_is_named_by_its_field(data: st.DataObject) -> None
     choice = choice._replace(**{name: tuple(values)})
     if choice in listed:
         return
-    why = counterexample.no_such_choice(scenario, state, choice, "states[1].#meta.choice")
-    assert why.startswith("states[1].#meta.choice")
+    wrong = counterexample.no_such_choice(scenario, state, choice, "states[1].#meta.choice")
+    why = wrong.text
+    assert why == f"{wrong.field}: expected {wrong.expected}, found {wrong.found}"
+    assert wrong.field.startswith("states[1].#meta.choice")
     assert "found another" not in why
     if not state.losses_left:  # no copy may be lost: none is offered as one
         assert "lost in this tick (one of" not in why
@@ -723,9 +725,10 @@ def test_a_choice_over_the_loss_budget_counts_in_the_singular() -> None:
         state = step(scenario, state, choices(scenario, state)[0])
     assert state.losses_left == 1
     why = counterexample.no_such_choice(scenario, state, Choice(lose=(0, 1)), "states[4].c")
-    assert why == (
+    assert why.text == (
         "states[4].c.lose: expected at most 1 copy lost (what is left of the loss budget), found 2"
     )
+    assert (why.field, why.found) == ("states[4].c.lose", "2")
 
 
 @pytest.mark.parametrize(
@@ -807,6 +810,25 @@ def test_replay_names_the_field_of_a_divergence(edit: Any, message: str, tmp_pat
     edited, done = _replay_edited(LASSO, edit, tmp_path)
     assert done.returncode == 1
     assert done.stdout == f"{edited}: diverges: {message}\n"
+
+
+def test_a_problem_names_its_step_and_first_field() -> None:
+    """spec/checking.md section 5 (replay): ``confirm`` says where a trace leaves the model
+    as fields, not only as a line: the step, the first wrong field's path, what the model
+    has there and what the trace has, which ``conform`` reads too."""
+    scenario, trace = load_trace(str(LASSO), None)
+    trace["states"][3]["robots"]["r1"].update(m=[7, 7, 7], strength=1)
+    (problem,) = confirm(scenario, trace, str(LASSO))
+    assert (problem.step, problem.field) == (3, "states[3].robots.r1.strength")
+    assert (problem.expected, problem.found) == ("2", "1")
+    assert problem.context == "the model reaches another state 3"
+    assert problem.message == f"step 3: {problem.context}: {problem.detail}"
+    assert problem.detail.count(";") == 2  # the first three fields of four
+    trace = load_trace(str(LASSO), None)[1]
+    trace["loop"] = 23
+    (loop,) = confirm(scenario, trace, str(LASSO))
+    assert (loop.step, loop.field) == (None, "states[23].robots.r0.active_age")
+    assert loop.message.startswith("loop: the last state does not lead back to state 23: ")
 
 
 @pytest.mark.parametrize(

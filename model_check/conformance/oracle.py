@@ -604,10 +604,10 @@ def conform_trace(scenario: Scenario, path: str) -> ConformVerdict:
     elapsed = time.monotonic() - started
     if not problems:
         return ConformVerdict("conforms", ticks, 1, 1, ticks, elapsed)
-    # confirm's problems read "step t: ...", "loop: ..." or "state 0 is not ..."
-    head, _, text = problems[0].partition(": ")
-    words = head.split()
-    state = int(words[1]) if len(words) == 2 and words[1].isdigit() else 0
-    says = text if text and head != problems[0] else problems[0]
+    p = problems[0]
+    # Told at the state it names: the initial state needs no context; a loop that does not
+    # close is told at state 0.
+    state = p.step or 0
+    says = p.detail if p.step == 0 else f"{p.context}: {p.detail}"
     divergence = Divergence(state, state, says, [], [], 1, where="state")
     return ConformVerdict("diverges", ticks, 0, 1, ticks, elapsed, divergence)
