@@ -42,7 +42,7 @@ BUG_SEEDS = range(1, 21)
 """Seeds tried, in order, until a bug shows; the first that shows it is used."""
 
 
-class Run(NamedTuple):
+class Simulated(NamedTuple):
     """A simulated run: per tick its events (motivations included); the states (state ``t``
     after tick ``t``) and choices; for a mutant, the first tick at which the mutant does
     what the model, in the same state under the same choice, does not."""
@@ -66,7 +66,7 @@ class Vector(NamedTuple):
     text: str  # the log
 
 
-def simulate(scenario: Scenario, seed: int) -> Run:
+def simulate(scenario: Scenario, seed: int) -> Simulated:
     """One simulated run. For a mutant, ``first_difference`` is set only when it is clean:
     up to that tick the mutant's states are the model's, and at that tick their observed
     events differ. A mutant whose state leaves the model's unseen first gives None."""
@@ -89,7 +89,7 @@ def simulate(scenario: Scenario, seed: int) -> Run:
         events.append((tick.tick, seen))
         states.append(tick.state)
         taken.append(tick.choice)
-    return Run(events, states, taken, first)
+    return Simulated(events, states, taken, first)
 
 
 def _contradicts(logged: list[Event], model: list[Event], after: State) -> bool:
@@ -138,7 +138,7 @@ def _without(
     return out
 
 
-def _received_in_sending_tick(r: Run) -> Edit | None:
+def _received_in_sending_tick(r: Simulated) -> Edit | None:
     """A zero-latency shortcut: a copy shown received in the tick of its broadcast. The first
     reception whose message was broadcast the tick before and had no older copy in flight to
     that receiver: no run of the model delivers it that early (D21)."""
@@ -157,7 +157,7 @@ def _received_in_sending_tick(r: Run) -> Edit | None:
     return None
 
 
-def _acted_on_lost(scenario: Scenario, r: Run) -> Edit | None:
+def _acted_on_lost(scenario: Scenario, r: Simulated) -> Edit | None:
     """A robot acts on a copy the channel lost: a reception of a request or an acceptance is
     left out (the implementation's channel dropped it) while the robot goes on as if it had
     heard it. The first such reception without which the model's robots behave otherwise in
@@ -185,7 +185,7 @@ def vectors() -> list[Vector]:
         scenario = load_scenario(path)
         rel = path.relative_to(ROOT).as_posix()
         name = scenario.name
-        full: dict[int, Run] = {}
+        full: dict[int, Simulated] = {}
         for seed in SEEDS:
             r = full[seed] = simulate(scenario, seed)
             out.append(
