@@ -5,6 +5,8 @@
 - ``properties``: the catalogue of spec/properties.md, as data;
 - ``counterexample``: ITF traces written, read and confirmed, whatever engine found them;
 - ``conformance/``: the oracle that judges another implementation's logs, and its vectors;
-- ``standard``: the standard set and its pins; ``strategies``, ``bench``: tools;
-- ``cli/``: the ``help-alliance`` command line.
+- ``commands``: what check, conform and replay do, returning ``report`` records;
+- ``render``: those records as text and JSON;
+- ``cli/``: the ``help-alliance`` command line, which parses and renders;
+- ``standard``: the standard set and its pins; ``strategies``, ``bench``: tools.
 """

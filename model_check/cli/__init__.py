@@ -1,5 +1,7 @@
 """The ``help-alliance`` command line (README.md, section "Command line"): one module per
-subcommand, each with its ``add_parser`` and its ``run``.
+subcommand, each with its ``add_parser`` and its ``run``. It parses arguments, calls
+``model_check.commands`` and prints what ``model_check.render`` makes of the records it
+returns; bad input (an ``InputError``) is told here, in one place.
 
 Exit codes: ``simulate``: 0 the mission completed, 1 it did not within the tick budget;
 ``check``: 0 every property holds, 1 a property is violated, 2 a bound was hit; ``replay``:
