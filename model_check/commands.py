@@ -9,8 +9,10 @@ Bad input is refused with an ``InputError`` (exit 2) before anything long runs.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
+import stat
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -45,6 +47,36 @@ def bounds(
 ) -> Bounds:
     """The bounds asked for; without a memory bound, the one the machine can afford."""
     return Bounds(max_states, max_depth, max_seconds, max_memory_mib or default_memory_mib())
+
+
+# --- simulate ------------------------------------------------------------------------------
+def simulate_outputs(scenario_file: str, out: str | None, log: str | None) -> None:
+    """Refuse an output of ``simulate`` that would replace the scenario, the other output or
+    the standard output, where the timeline and the outcome go. Files are told apart by what
+    they are (device and inode, through links and hard links)."""
+    written = {_identity(scenario_file): "the scenario"}
+    with contextlib.suppress(OSError):  # no standard output to tell apart
+        shown = os.fstat(1)
+        if stat.S_ISREG(shown.st_mode) or stat.S_ISFIFO(shown.st_mode):  # not /dev/null
+            written[shown.st_dev, shown.st_ino] = "the standard output"
+    for flag, value in (("--out", out), ("--log", log)):
+        if value is None:
+            continue
+        if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():
+            raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
+        target = _identity(value)
+        if target in written:
+            raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
+        written[target] = flag
+
+
+def _identity(path: str) -> tuple[int, int] | str:
+    """What a path names: its device and inode when it exists, else its real path."""
+    try:
+        info = os.stat(path)
+    except OSError:  # nothing there yet (or a loop of links: opening it names that)
+        return os.path.realpath(path)
+    return info.st_dev, info.st_ino
 
 
 # --- check ---------------------------------------------------------------------------------

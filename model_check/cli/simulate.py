@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import argparse
 import collections
-import contextlib
-import os
-import stat
 from collections.abc import Iterator
 from pathlib import Path
 
-from model_check import counterexample
+from model_check import commands, counterexample
 from model_check.cli.arguments import Parser, natural, positive
 from model_check.commands import UsageError
 from model_check.counterexample import portable
@@ -46,23 +43,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    # Files are told apart by what they are (device and inode, through links and hard
-    # links), so no output replaces the scenario, the other output or the standard output,
-    # where the timeline and the outcome go.
-    written = {_identity(args.scenario): "the scenario"}
-    with contextlib.suppress(OSError):  # no standard output to tell apart
-        shown = os.fstat(1)
-        if stat.S_ISREG(shown.st_mode) or stat.S_ISFIFO(shown.st_mode):  # not /dev/null
-            written[shown.st_dev, shown.st_ino] = "the standard output"
-    for flag, value in (("--out", args.out), ("--log", args.log)):
-        if value is None:
-            continue
-        if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():
-            raise UsageError(f"{flag} {value}: expected a file path in an existing folder")
-        target = _identity(value)
-        if target in written:
-            raise UsageError(f"{flag} {value}: expected a file other than {written[target]}")
-        written[target] = flag
+    commands.simulate_outputs(args.scenario, args.out, args.log)
     ticks = args.ticks or scenario.simulation.ticks
     final = initial(scenario)
     taken = 0
@@ -128,12 +109,3 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"mission not complete after {taken} ticks; boxes left: {', '.join(left)}")
     return 1
-
-
-def _identity(path: str) -> tuple[int, int] | str:
-    """What a path names: its device and inode when it exists, else its real path."""
-    try:
-        info = os.stat(path)
-    except OSError:  # nothing there yet (or a loop of links: opening it names that)
-        return os.path.realpath(path)
-    return info.st_dev, info.st_ino
