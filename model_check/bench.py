@@ -37,10 +37,10 @@ from typing import Any, TextIO, TypeVar
 import networkx as nx
 
 import reference.model
-from model_check.arguments import positive, seconds
-from model_check.engine import Bounds
-from model_check.explore import Graph, explore, rss_mib
-from model_check.liveness import cyclic_nodes
+from model_check.bfs.explore import Graph, explore
+from model_check.bfs.liveness import cyclic_nodes
+from model_check.commands import UsageError
+from model_check.engine import Bounds, rss_mib
 from model_check.standard import SCENARIOS
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
 
@@ -98,47 +98,11 @@ class Row:
     bytes_per_state: float | None = None  # None also when the peak was no higher than before
 
 
-Parser = TypeVar("Parser", bound=argparse.ArgumentParser)
-
-
-def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
-    """Register ``bench``; the caller dispatches to :func:`run_bench`."""
-    bench = sub.add_parser(
-        "bench",
-        help="time the explorer on standard and generated scenarios",
-        description="Explore the standard scenarios and a ladder of generated ones, each with a "
-        "time limit; print states, rates and memory per rung, an SCC timing comparison "
-        "and the issue's targets as reached or not.",
-    )
-    bench.add_argument(
-        "--rung-seconds",
-        type=seconds,
-        default=20.0,
-        metavar="S",
-        help="time limit of one rung (default 20)",
-    )
-    bench.add_argument("--max-rungs", type=positive, metavar="N", help="run only the first N rungs")
-    bench.add_argument(
-        "--rung",
-        action="append",
-        metavar="NAME",
-        help="run only the rungs of these names (a standard scenario, or ladder-rN-bM-dD-lL "
-        "within the ladder's ranges); repeatable",
-    )
-    bench.add_argument(
-        "--only", choices=("standard", "ladder"), help="run only these rungs (default both)"
-    )
-    bench.add_argument(
-        "--json",
-        action="store_true",
-        help="print the rows as a JSON list on stdout (the rest goes to stderr)",
-    )
-
-
 def run_bench(args: argparse.Namespace) -> int:
     """Run the rungs, print as they finish, then the SCC comparison and the targets.
 
-    Exit code 0, or 130 after Ctrl-C (with the rows finished so far). With ``--json`` the
+    Exit code 0, or 130 after Ctrl-C (with the rows finished so far); a ``--rung`` of no
+    rung is a ``UsageError``. With ``--json`` the
     human-readable report goes to stderr so that stdout is exactly one JSON document.
     """
     out = sys.stderr if args.json else sys.stdout
@@ -152,14 +116,12 @@ def run_bench(args: argparse.Namespace) -> int:
         unknown = [name for name in args.rung if name not in names]
         if unknown:
             scope = f" (--only {args.only} leaves out the others)" if args.only else ""
-            print(
-                f"help-alliance: error: --rung {unknown[0]}: expected a standard scenario's name"
+            raise UsageError(
+                f"--rung {unknown[0]}: expected a standard scenario's name"
                 f" or ladder-rN-bM-dD-lL with N in {_span(LADDER_ROBOTS)}, M in"
                 f" {_span(LADDER_BOXES)}, D in {_span(LADDER_DELAYS)}, L in"
-                f" {_span(LADDER_LOSSES)}{scope}",
-                file=sys.stderr,
+                f" {_span(LADDER_LOSSES)}{scope}"
             )
-            return 2
         rungs = [r for r in rungs if r.scenario.name in args.rung]
     if args.max_rungs is not None:
         rungs = rungs[: args.max_rungs]

@@ -1,0 +1,74 @@
+"""``help-alliance check``: explore scenarios and judge every property; write counterexamples."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from model_check import commands, render
+from model_check.bfs.check import PythonEngine
+from model_check.cli.arguments import Parser, add_bounds, positive
+from model_check.engine import Stats
+from model_check.properties import CATALOGUE
+from model_check.report import check_exit_code
+
+
+def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
+    chk = sub.add_parser(
+        "check",
+        help="explore scenarios exhaustively and judge every property",
+        description="Explore each scenario breadth-first and say for each property: holds "
+        "(exhaustively), violated (with a shortest counterexample written to --out), or "
+        "unknown (which bound was hit).",
+    )
+    chk.add_argument("scenario", nargs="*", help="scenario YAML files (default: the standard set)")
+    chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
+    chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
+    chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    add_bounds(chk, "distinct states to store")
+    chk.add_argument("--max-depth", type=positive, metavar="N")
+    chk.add_argument("--progress", action="store_true", help="report progress on stderr")
+    chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
+    chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
+    chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
+    chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.list_properties:
+        _show(render.catalogue(CATALOGUE))
+        return 0
+    if args.list_mutants:
+        _show(render.mutants())
+        return 0
+    props = commands.check_properties(args.property, args.mutant)
+    files = commands.check_files(args.scenario)
+    if not args.scenario and not args.json:
+        _show(render.standard_set(len(files), commands.left_out()))
+    scenarios = commands.load_scenarios(files, args.mutant)
+    out = commands.prepare_out(args.out, scenarios, props)
+    bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
+    watch = _progress if args.progress or sys.stderr.isatty() else None
+    reports = []
+    for file, scenario in scenarios:
+        # Files first: a standard output that fails (a full disk) loses no counterexample.
+        report = commands.check_scenario(PythonEngine(), file, scenario, props, bounds, out, watch)
+        reports.append(report)
+        if not args.json:
+            _show(render.check_text(report, args.quiet))
+    print(
+        render.check_json(reports) if args.json else "\n".join(render.check_table(reports, props))
+    )
+    error = commands.unwritten(reports)
+    if error is not None:
+        raise error
+    return check_exit_code(reports)
+
+
+def _progress(stats: Stats, queue: int) -> None:
+    print(render.progress(stats, queue), file=sys.stderr)
+
+
+def _show(lines: list[str]) -> None:
+    for line in lines:
+        print(line)
