@@ -1,23 +1,25 @@
-"""The build: the packages pyproject.toml declares, with ``reference/model.py`` compiled by mypyc.
+"""The build: the packages pyproject.toml declares, with the package ``reference/model/``
+compiled by mypyc.
 
-The model's source stays the one semantics: mypyc compiles that file unchanged into an
-extension module that Python imports in its place (twice the speed of the interpreter on
+The model's sources stay the one semantics: mypyc compiles those files unchanged into
+extension modules that Python imports in their place (twice the speed of the interpreter on
 the explorer's and the oracle's searches; README "Speed"). A build that cannot compile (no C
-compiler, or ``HELP_ALLIANCE_PURE=1`` at install) installs the source alone. Beside the
-extension the build writes the SHA-256 of the source it compiled (``model.py.sha256``), and
-``reference/__init__.py`` runs the source instead of an extension built from other text.
+compiler, or ``HELP_ALLIANCE_PURE=1`` at install) installs the sources alone. Beside the
+extensions the build writes the digest of the sources it compiled
+(``reference/model/compiled-from.sha256``, ``reference.compiled.sources_digest``), and
+``reference/compiled.py`` runs the sources instead of an extension built from other text.
 """
 
 from __future__ import annotations
 
-import hashlib
+import importlib.util
 import os
 from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-SOURCE = "reference/model.py"
+PACKAGE = Path("reference/model")
 
 
 class BuildModel(build_ext):  # type: ignore[misc]
@@ -31,7 +33,12 @@ class BuildModel(build_ext):  # type: ignore[misc]
             try:
                 from mypyc.build import mypycify
 
-                self.distribution.ext_modules = mypycify([SOURCE], opt_level="3")
+                sources = sorted(str(p) for p in PACKAGE.glob("*.py"))
+                # One group: the modules call each other as C functions, and the shared
+                # library is reference/model__mypyc beside the package.
+                self.distribution.ext_modules = mypycify(
+                    sources, opt_level="3", group_name="reference.model"
+                )
                 self.compiled = True
             except Exception as exc:  # any failure leaves the source in use
                 self.distribution.ext_modules = []
@@ -48,9 +55,14 @@ class BuildModel(build_ext):  # type: ignore[misc]
                 Path(self.get_ext_fullpath(ext.name)).unlink(missing_ok=True)
             self.warn(f"the model is not compiled ({exc}); it runs as Python source")
             return
-        digest = hashlib.sha256(Path(SOURCE).read_bytes()).hexdigest()
-        target = Path(self.get_ext_fullpath("reference.model")).parent / "model.py.sha256"
-        target.write_text(digest + "\n", encoding="ascii")
+        # reference/compiled.py, on its own: importing the package would choose a model.
+        spec = importlib.util.spec_from_file_location("compiled", "reference/compiled.py")
+        if spec is None or spec.loader is None:
+            raise RuntimeError("cannot load reference/compiled.py")
+        compiled = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(compiled)
+        target = Path(self.get_ext_fullpath("reference.model.__init__")).parent / compiled.DIGEST
+        target.write_text(compiled.sources_digest(PACKAGE) + "\n", encoding="ascii")
 
 
 # The placeholder makes setuptools run build_ext; BuildModel puts mypyc's extensions in.

@@ -275,8 +275,8 @@ def _check(args: argparse.Namespace) -> int:
             print(f"{p.name:36} {p.kind:11} {p.section:22} {p.summary}")
         return 0
     if args.list_mutants:
-        for name, what in MUTANTS.items():
-            print(f"{name:22} {what}")
+        for name, mutant in MUTANTS.items():
+            print(f"{name:22} {mutant.summary}")
         return 0
     if args.mutant is not None and args.mutant not in MUTANTS:
         raise UsageError(f"--mutant {args.mutant}: expected one of {', '.join(MUTANTS)}")

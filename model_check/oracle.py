@@ -42,19 +42,20 @@ from reference.model import (
     DECLARE,
     IDLE,
     NONE,
-    P_H_JOINT,
-    P_JOINT,
-    P_PUSH,
-    P_TRY,
     PHASES,
     PREPARED,
+    PUSHING_PHASES,
     REQUEST,
     SEARCH_PHASES,
+    Acquiescence,
+    ActivitySuppression,
     Choice,
     Copy,
     Factors,
+    ImpatienceReset,
     Memo,
     Message,
+    SensoryFeedback,
     State,
     initial,
     is_terminal,
@@ -800,39 +801,45 @@ def _why_slot(
     box, k = slot_task(sc, slot)
     pair = box * sc.n + k if k != NONE else NONE
     t = cand.node.tick + 1
+    why = f.reasons  # the model's own (reference/model/motivation.py)
     if f.sensory_feedback == 0:
-        if after.done[box]:
+        if why.sensory_feedback == SensoryFeedback.DONE:
             out.append(f"sensory feedback 0: {name} knows {sc.boxes[box].name} is at the wall")
-        elif cand.node.state.strength[robot] <= 0:
+        elif why.sensory_feedback == SensoryFeedback.NO_STRENGTH:
             out.append(f"sensory feedback 0: {name} has no strength left")
-        elif k == NONE:
+        elif why.sensory_feedback == SensoryFeedback.NO_HELP:
+            out.append("sensory feedback 0: the rules run have no help behaviours")
+        elif why.sensory_feedback == SensoryFeedback.HELP_ASKED:
             out.append(
                 f"sensory feedback 0: another robot's help request for {sc.boxes[box].name} "
                 f"was heard within tau (D4)"
             )
-        else:
+        elif why.sensory_feedback == SensoryFeedback.NOT_REQUESTED:
             tau = sc.robots[robot].params.tau
-            if after.req_age[pair] >= tau:
-                out.append(
-                    f"sensory feedback 0: no request of {sc.robots[k].name} for "
-                    f"{sc.boxes[box].name} heard within tau = {tau} (D5)"
-                )
-            else:
-                partner = after.req_partner[pair]
-                named = sc.robots[partner].name if partner != NONE else "none"
-                out.append(
-                    f"sensory feedback 0: the request names partner {named}, or a lower id "
-                    f"asks for help with {sc.boxes[box].name} (D5, D26)"
-                )
+            out.append(
+                f"sensory feedback 0: no request of {sc.robots[k].name} for "
+                f"{sc.boxes[box].name} heard within tau = {tau} (D5)"
+            )
+        else:  # OTHER_PARTNER or LOWER_ID_ASKS
+            partner = after.req_partner[pair]
+            named = sc.robots[partner].name if partner != NONE else "none"
+            out.append(
+                f"sensory feedback 0: the request names partner {named}, or a lower id "
+                f"asks for help with {sc.boxes[box].name} (D5, D26)"
+            )
     if f.activity_suppression == 0:
+        rule = (
+            "of no lower priority (D6, D29)"
+            if why.activity_suppression == ActivitySuppression.NO_LOWER_PRIORITY
+            else "and the rules run let it suppress every other (Parker's)"
+        )
         out.append(
-            f"activity suppression 0: {name} was active in {slot_name(sc, r.behaviour)}, "
-            f"of no lower priority (D6, D29)"
+            f"activity suppression 0: {name} was active in {slot_name(sc, r.behaviour)}, {rule}"
         )
     if f.impatience_reset == 0:
-        if k == NONE:
+        if why.impatience_reset == ImpatienceReset.NEW_EPISODE:
             out.append(f"impatience reset 0: a new robot was heard on {sc.boxes[box].name} (D9)")
-        else:
+        else:  # IN_FORCE
             since = t - after.reset_age[pair]
             who = _acceptance_heard(sc, cand, robot, box, k, since)
             out.append(
@@ -842,9 +849,9 @@ def _why_slot(
             )
     if f.acquiescence == 0:
         p = sc.robots[robot].params
-        if r.active_age + 1 > p.lam:
+        if why.acquiescence == Acquiescence.GIVES_UP:
             out.append(f"acquiescence 0: active {r.active_age + 1} ticks > lambda = {p.lam}")
-        else:
+        else:  # YIELDS
             out.append(f"acquiescence 0: it yields to a lower id on the task after psi = {p.psi}")
     if f.motivation >= theta and after.behaviour != slot and r.behaviour != slot:
         out.append(
@@ -891,7 +898,7 @@ def _pushers(sc: Scenario, cand: _Candidate) -> str:
     who = [
         f"{sc.robots[i].name} ({PHASES[r.phase]}, strength {cand.after.strength[i]})"
         for i, r in enumerate(cand.after.robots)
-        if r.phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
+        if r.phase in PUSHING_PHASES
     ]
     return "pushers after the tick: " + (", ".join(who) or "none") + " (D2, spec/world.md 2.2)"
 

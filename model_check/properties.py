@@ -36,9 +36,9 @@ from reference.model import (
     P_PAIRED,
     P_PUSH,
     P_SEARCH,
-    P_TRY,
     P_WAIT,
     PREPARED,
+    PUSHING_PHASES,
     START,
     Choice,
     Message,
@@ -49,7 +49,6 @@ from reference.model import (
 )
 from reference.scenario import Scenario
 
-PUSHING = (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
 Pred = Callable[[Scenario, State], bool]
 Instances = Callable[[Scenario, State], tuple[bool, ...]]
 StepPred = Callable[[Scenario, State, Choice, State], bool]
@@ -111,7 +110,7 @@ def pushers(sc: Scenario, s: State, box: int) -> list[int]:
         for i, r in enumerate(s.robots)
         if s.alive[i]
         and r.behaviour != IDLE
-        and r.phase in PUSHING
+        and r.phase in PUSHING_PHASES
         and slot_task(sc, r.behaviour)[0] == box
     ]
 

@@ -1,16 +1,19 @@
 """The compiled model is the model (spec/model.md section 7).
 
-The install compiles ``reference/model.py`` with mypyc; the explorer, the oracle and the
-simulator then run the extension. Compiling must change no result, so these tests run the
+The install compiles the package ``reference/model/`` with mypyc; the explorer, the oracle and
+the simulator then run the extension. Compiling must change no result, so these tests run the
 source beside the extension and ask both the same questions: every choice of a state and
 every successor, for drawn scenarios (mutants included), drawn runs and the oracle's
-filtered choices.
+filtered choices. And the extension is used only while it was built from the sources beside
+it, every one of them (``reference/compiled.py``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,18 +23,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import reference
 from model_check.strategies import runs, scenarios
-from reference import model
+from reference import compiled, model
 from reference.scenario import Scenario
 
-SOURCE = Path(reference.__file__).parent / "model.py"
+SOURCE = compiled.MODEL
+MODULES = sorted(p.stem for p in SOURCE.glob("*.py") if p.stem != "__init__")
 COMPILED = not model.__file__.endswith(".py")  # type: ignore[union-attr]
 
 
 @functools.cache
 def _source() -> ModuleType:
-    return reference.model_source("model_source_for_test")
+    return compiled.model_source("model_source_for_test")
 
 
 needs_compiled = pytest.mark.skipif(not COMPILED, reason="this install runs the model's source")
@@ -54,28 +57,46 @@ def test_compiled_and_source_step_alike(data: st.DataObject) -> None:
         assert late == list(model.iter_choices(sc, s, lose_late=True))
 
 
+def _loaded(cwd: Path, **env: str) -> subprocess.CompletedProcess[str]:
+    """Where the package and each of its modules are imported from, in a fresh process."""
+    probe = (
+        "import importlib, reference.model as m; print(m.__file__); "
+        f"[print(importlib.import_module('reference.model.' + n).__file__) for n in {MODULES!r}]"
+    )
+    return subprocess.run(
+        [sys.executable, "-W", "always", "-c", probe],
+        cwd=cwd,
+        env={**os.environ, **env},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+
+
+def _files(run: subprocess.CompletedProcess[str]) -> list[str]:
+    files = run.stdout.split()
+    assert len(files) == 1 + len(MODULES)
+    return files
+
+
 @needs_compiled
-def test_a_changed_source_runs_instead_of_its_old_build(tmp_path: Path) -> None:
-    """An extension built from other text than the source beside it is not used."""
+@pytest.mark.parametrize("changed", ["__init__", *MODULES])
+def test_a_changed_source_runs_instead_of_its_old_build(tmp_path: Path, changed: str) -> None:
+    """An extension built from other text than the sources beside it is not used: a change to
+    any one file of the package runs every file of it as source."""
     package = tmp_path / "reference"
-    package.mkdir()
-    here = SOURCE.parent
-    for f in here.iterdir():
-        if f.is_file():
-            (package / f.name).write_bytes(f.read_bytes())
-
-    def loaded() -> subprocess.CompletedProcess[str]:
-        probe = "import reference.model as m; print(m.__file__)"
-        return subprocess.run(
-            [sys.executable, "-W", "always", "-c", probe],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-
-    assert not loaded().stdout.strip().endswith("model.py")  # the copy as built: compiled
-    (package / "model.py").write_text(SOURCE.read_text() + "\n# changed\n")
-    run = loaded()
-    assert run.stdout.strip().endswith("model.py")
+    shutil.copytree(SOURCE.parent, package, ignore=shutil.ignore_patterns("__pycache__"))
+    assert not any(f.endswith(".py") for f in _files(_loaded(tmp_path)))  # as built: compiled
+    edited = package / "model" / f"{changed}.py"
+    edited.write_text(edited.read_text() + "\n# changed\n")
+    run = _loaded(tmp_path)
+    assert all(f.endswith(".py") for f in _files(run))
     assert "has changed since it was compiled" in run.stderr
+
+
+@needs_compiled
+def test_pure_runs_every_module_as_source(tmp_path: Path) -> None:
+    """HELP_ALLIANCE_PURE=1 runs the sources, silently, though the build is current."""
+    run = _loaded(tmp_path, HELP_ALLIANCE_PURE="1")
+    assert all(f.endswith(".py") for f in _files(run))
+    assert "changed" not in run.stderr

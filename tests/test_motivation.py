@@ -1,7 +1,8 @@
 """Hand-computed steps of equation (1), one or more per factor (spec/motivation.md).
 
 Here the numbers are the point: each test sets up what a robot hears, and checks the factors
-and the motivation that spec/motivation.md section 3 says it must compute.
+and the motivation that spec/motivation.md section 3 says it must compute, and the reason the
+model gives for each factor (``Factors.reasons``).
 """
 
 from __future__ import annotations
@@ -15,10 +16,17 @@ from reference.model import (
     P_PUSH,
     P_WAIT,
     REQUEST,
+    Acquiescence,
+    ActivitySuppression,
     Choice,
     Copy,
     Factors,
+    HelpRequest,
+    Impatience,
+    ImpatienceReset,
     Message,
+    Reasons,
+    SensoryFeedback,
     State,
     help_slot,
     initial,
@@ -50,7 +58,15 @@ def test_motivation_starts_at_zero_and_grows_at_delta_fast() -> None:
     s1 = step(sc, s0, Choice(), record)
     assert [r.m[0] for r in s1.robots] == [2, 2]
     f = next(f for i, f in record if i == 0)
-    assert f == Factors(0, 0, 2, 1, 1, 1, 0, 1, 2)
+    why = Reasons(
+        Impatience.FAST_NOBODY,
+        SensoryFeedback.REQUIRED,
+        ActivitySuppression.IDLE,
+        ImpatienceReset.NO_NEW_EPISODE,
+        HelpRequest.OWN_TASK,
+        Acquiescence.INACTIVE,
+    )
+    assert f == Factors(0, 0, 2, 1, 1, 1, 0, 1, 2, why)
 
 
 def test_help_impatience_multiplies_criticality_efficiency_and_request_type() -> None:
@@ -63,7 +79,15 @@ def test_help_impatience_multiplies_criticality_efficiency_and_request_type() ->
         efficiency=(1, 3, 1),
     )
     _, f = hear(sc, initial(sc), 1, Message(REQUEST, 0, 0, FAULT, NONE))
-    assert f[help_slot(sc, 0, 0)] == Factors(help_slot(sc, 0, 0), 0, 24, 1, 1, 1, 1, 1, 48)
+    why = Reasons(
+        Impatience.FAST_NOBODY,
+        SensoryFeedback.REQUESTED,
+        ActivitySuppression.IDLE,
+        ImpatienceReset.OVER,
+        HelpRequest.RECENT,
+        Acquiescence.INACTIVE,
+    )
+    assert f[help_slot(sc, 0, 0)] == Factors(help_slot(sc, 0, 0), 0, 24, 1, 1, 1, 1, 1, 48, why)
 
 
 def test_acceptance_heard_resets_for_reset_period_and_slows_impatience() -> None:
@@ -76,6 +100,8 @@ def test_acceptance_heard_resets_for_reset_period_and_slows_impatience() -> None
     state, f = hear(sc, initial(sc), 1, request, Message(ACCEPT, 2, 0, 0))
     slot = help_slot(sc, 0, 0)
     assert (f[slot].impatience, f[slot].impatience_reset, f[slot].motivation) == (1, 0, 0)
+    assert f[slot].reasons.impatience == Impatience.SLOW
+    assert f[slot].reasons.impatience_reset == ImpatienceReset.IN_FORCE
     for _ in range(5):  # the acceptance is 1..5 ticks old: the reset is still in force
         state, f = hear(sc, state, 1, request)
         assert (f[slot].impatience_reset, state.robots[1].m[slot]) == (0, 0)
@@ -93,6 +119,7 @@ def test_impatience_turns_fast_once_the_allowance_phi_has_run_out() -> None:
         state, f = hear(sc, state, 1, request)
     slot = help_slot(sc, 0, 0)
     assert (f[slot].impatience, f[slot].motivation) == (2, 4)
+    assert f[slot].reasons.impatience == Impatience.FAST_PAST_ALLOWANCE
 
 
 def test_parker_reset_on_first_hearing_then_slow_growth() -> None:
@@ -105,6 +132,7 @@ def test_parker_reset_on_first_hearing_then_slow_growth() -> None:
     declare = Message(DECLARE, 0, 0, NONE)
     s2, f = hear(sc, s1, 1, declare)
     assert (f[0].impatience, f[0].impatience_reset, f[0].motivation) == (1, 0, 0)
+    assert f[0].reasons.impatience_reset == ImpatienceReset.NEW_EPISODE
     s3, f = hear(sc, s2, 1, declare)
     assert (f[0].impatience_reset, s3.robots[1].m[0]) == (1, 1)
 
@@ -115,6 +143,7 @@ def test_sensory_feedback_is_zero_once_the_box_is_done() -> None:
     s1 = step(sc, initial(sc), Choice())
     _, f = hear(sc, s1, 1, Message(DONE, 0, 0))
     assert (f[0].sensory_feedback, f[0].motivation) == (0, 0)
+    assert f[0].reasons.sensory_feedback == SensoryFeedback.DONE
     assert f[1].motivation == 4
 
 
@@ -148,7 +177,13 @@ def test_priority_based_suppression() -> None:
         1,
         4,
     )
+    assert f[help_slot(sc, 1, 2)].reasons.activity_suppression == (
+        ActivitySuppression.HIGHER_PRIORITY
+    )
     assert f[help_slot(sc, 2, 0)].activity_suppression == 0
+    assert f[help_slot(sc, 2, 0)].reasons.activity_suppression == (
+        ActivitySuppression.NO_LOWER_PRIORITY
+    )
     assert f[help_slot(sc, 2, 0)].motivation == 0
 
 
@@ -162,11 +197,14 @@ def test_acquiescence_gives_up_after_lambda() -> None:
     )
     state = initial(sc)
     behaviours = []
+    record: list[tuple[int, Factors]] = []
     for t in range(1, 15):
-        state = step(sc, state, Choice(faults=(0,) if t == 1 else ()))
+        state = step(sc, state, Choice(faults=(0,) if t == 1 else ()), record)
         behaviours.append(state.robots[0].behaviour)
     assert behaviours[2:13] == [0] * 11  # ticks 3..13 active
     assert behaviours[13] == IDLE  # tick 14
+    last = [f for i, f in record if i == 0 and f.slot == 0][-1]
+    assert (last.acquiescence, last.reasons.acquiescence) == (0, Acquiescence.GIVES_UP)
 
 
 def test_acquiescence_yields_to_a_lower_id_after_psi() -> None:
@@ -177,8 +215,12 @@ def test_acquiescence_yields_to_a_lower_id_after_psi() -> None:
     for _ in range(7):
         state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
     assert [r.behaviour for r in state.robots] == [0, 0]
-    state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))))
+    record: list[tuple[int, Factors]] = []
+    state = step(sc, state, Choice(deliver=tuple(range(len(state.channel)))), record)
     assert [r.behaviour for r in state.robots] == [0, IDLE]
+    f = {(i, f.slot): f for i, f in record}
+    assert f[1, 0].reasons.acquiescence == Acquiescence.YIELDS
+    assert f[0, 0].reasons.acquiescence == Acquiescence.STAYS
 
 
 def _waiting(sc: Scenario, state: State, robot: int, box: int) -> State:
@@ -198,6 +240,9 @@ def test_a_waiting_requester_helps_a_lower_id_on_its_own_box_at_once() -> None:
     assert (f[help_slot(sc, 0, 0)].activity_suppression, f[help_slot(sc, 0, 0)].motivation) == (
         1,
         4,
+    )
+    assert f[help_slot(sc, 0, 0)].reasons.activity_suppression == (
+        ActivitySuppression.WAITING_HELPS_LOWER
     )
     _, f = hear(sc, state, 0, Message(REQUEST, 1, 0, HEAVY, NONE))
     assert f[help_slot(sc, 0, 1)].activity_suppression == 0
@@ -242,5 +287,26 @@ def test_help_request_boosts_for_exactly_help_interval_ticks() -> None:
         state, f = hear(sc, state, 1)
         seen.append(f[slot])
     assert [x.help_request for x in seen] == [1, 1, 1, 0]
+    assert seen[-1].reasons.help_request == HelpRequest.STALE
     assert [x.sensory_feedback for x in seen] == [1, 1, 1, 1]
     assert [x.motivation for x in seen] == [4, 12, 28, 30]
+
+
+def test_sensory_feedback_says_why_it_is_zero() -> None:
+    """Section 3.2 (D4, D5, D11, D26): each case of sf = 0 is its own reason. r2 hears r1's
+    request for b0 naming r0 (help(b0, r1): another partner), r0's request for b0 (its push
+    slot: a help request heard; help(b0, r1): also a lower id asks), nothing of b1's requester
+    (help(b1, r0): not requested); with no strength, every slot has no strength."""
+    sc = make(strengths=(2, 2, 2), boxes=(Box("b0", 3, 4), Box("b1", 3, 4)))
+    _, f = hear(sc, initial(sc), 2, Message(REQUEST, 1, 0, HEAVY, 0))
+    assert f[help_slot(sc, 0, 1)].reasons.sensory_feedback == SensoryFeedback.OTHER_PARTNER
+    assert f[help_slot(sc, 1, 0)].reasons.sensory_feedback == SensoryFeedback.NOT_REQUESTED
+    both = Message(REQUEST, 1, 0, HEAVY, NONE), Message(REQUEST, 0, 0, HEAVY, NONE)
+    _, f = hear(sc, initial(sc), 2, *both)
+    assert f[0].reasons.sensory_feedback == SensoryFeedback.HELP_ASKED
+    assert f[help_slot(sc, 0, 1)].reasons.sensory_feedback == SensoryFeedback.LOWER_ID_ASKS
+    assert f[help_slot(sc, 0, 0)].reasons.sensory_feedback == SensoryFeedback.REQUESTED
+    weak = make(strengths=(2, 2, 0), boxes=sc.boxes)
+    _, f = hear(weak, initial(weak), 2)
+    assert {x.reasons.sensory_feedback for x in f.values()} == {SensoryFeedback.NO_STRENGTH}
+    assert all(x.sensory_feedback == 0 for x in f.values())

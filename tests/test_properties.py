@@ -19,7 +19,7 @@ from reference.model import (
     P_H_JOINT,
     P_JOINT,
     P_PUSH,
-    P_TRY,
+    PUSHING_PHASES,
     Choice,
     Factors,
     State,
@@ -159,7 +159,7 @@ def _pushers(sc: Scenario, state: State, box: int) -> list[int]:
         for i, r in enumerate(state.robots)
         if r.behaviour != IDLE
         and slot_task(sc, r.behaviour)[0] == box
-        and r.phase in (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
+        and r.phase in PUSHING_PHASES
     ]
 
 

@@ -27,9 +27,8 @@ from reference.model import (
     IDLE,
     P_H_JOINT,
     P_JOINT,
-    P_PUSH,
-    P_TRY,
     PREPARED,
+    PUSHING_PHASES,
     REQUEST,
     START,
     initial,
@@ -43,7 +42,6 @@ from reference.trace import TooLarge, trace_text, trace_to_itf, write_text
 from .conftest import SCENARIO_DIR
 
 SEEDS = range(1, 6)
-PUSHING = (P_TRY, P_PUSH, P_JOINT, P_H_JOINT)
 
 
 def ticks(sc: Scenario, seed: int) -> list[Tick]:
@@ -109,7 +107,7 @@ def test_heavy_boxes_are_pushed_by_two_after_the_handshake_in_order(standard: Sc
                         for r in t.state.robots
                         if r.behaviour != IDLE
                         and slot_task(standard, r.behaviour)[0] == j
-                        and r.phase in PUSHING
+                        and r.phase in PUSHING_PHASES
                     )
                     assert phases == [P_JOINT, P_H_JOINT]  # a helper not chosen may wait
                 assert t.tick > first[START]
