@@ -221,7 +221,7 @@ def requested(u: Update, box: int, below: int) -> bool:
     return any(u.req_age[box * u.n + k] < u.tau for k in range(below) if k != u.i)
 
 
-# --- step 3d -------------------------------------------------------------------------------------
+# --- 3d. Equation (1) ----------------------------------------------------------------------------
 def equation_1(u: Update, record: list[tuple[int, Factors]] | None) -> None:
     """Step 3d (spec/model.md section 3, motivation.md section 3): every slot's motivation
     but the help-yourself slots', from ``m(t-1)`` and the six factors, capped at theta (D15).

@@ -69,7 +69,7 @@ def update(
     return write_back(u, outbox)
 
 
-# --- 3a ------------------------------------------------------------------------------------------
+# --- 3a. Ageing ----------------------------------------------------------------------------------
 def ageing(u: Update) -> None:
     """3a (spec/model.md section 2.3, D7): every age grows by one, saturating at the largest
     value a rule compares it with; a robot not heard for tau is forgotten, and so is a request
@@ -90,7 +90,7 @@ def ageing(u: Update) -> None:
     u.elapsed = u.elapsed + 1 if u.phase in SEARCH_PHASES else 0
 
 
-# --- 3b ------------------------------------------------------------------------------------------
+# --- 3b. Hearing ---------------------------------------------------------------------------------
 def hear(u: Update, slot: int, x: int) -> None:
     """3b ``hear(s, x)`` (D7): keep the lowest-id robot heard on the task; a new one starts an
     episode. (A robot silent for tau was forgotten in 3a, so ``by == NONE`` covers it.)"""
@@ -117,7 +117,7 @@ def offer(u: Update, x: int, box: int) -> None:
 
 
 def hear_ready(u: Update, msg: Message) -> None:
-    """``ready(x)`` (D19): x has left whatever it did; its requests end; a partner is lost."""
+    """3b, ``ready(x)`` (D19): x has left whatever it did; its requests end; a partner is lost."""
     x = msg.sender
     for s in range(len(u.by)):
         if u.by[s] == x:
@@ -129,7 +129,7 @@ def hear_ready(u: Update, msg: Message) -> None:
 
 
 def hear_declare(u: Update, msg: Message) -> None:
-    """``declare(x, j, a, b)`` (D13, D28): x is on push(j), or helps a with j; a declaration
+    """3b, ``declare(x, j, a, b)`` (D13, D28): x is on push(j), or helps a with j; a declaration
     to me is an offer, and a helper pushing jointly puts its paired requester in joint."""
     x, box = msg.sender, msg.box
     if msg.a == NONE:
@@ -143,7 +143,7 @@ def hear_declare(u: Update, msg: Message) -> None:
 
 
 def hear_request(u: Update, msg: Message) -> None:
-    """``request(x, j, type, b)`` (D14, D25): x is on push(j) and asks for help, naming its
+    """3b, ``request(x, j, type, b)`` (D14, D25): x is on push(j) and asks for help, naming its
     partner b."""
     x, box = msg.sender, msg.box
     hear(u, box, x)
@@ -152,7 +152,7 @@ def hear_request(u: Update, msg: Message) -> None:
 
 
 def hear_accept(u: Update, msg: Message) -> None:
-    """``accept(x, j, a)`` (D9, D11): an offer to me; to anyone else, x is on help(j, a) and
+    """3b, ``accept(x, j, a)`` (D9, D11): an offer to me; to anyone else, x is on help(j, a) and
     the impatience reset for (j, a) is in force."""
     x, box = msg.sender, msg.box
     if msg.a == u.i:
@@ -163,7 +163,7 @@ def hear_accept(u: Update, msg: Message) -> None:
 
 
 def hear_prepared(u: Update, msg: Message) -> None:
-    """``prepared(x, j, a)`` (D27): a helper at the box; the requester answers its partner's
+    """3b, ``prepared(x, j, a)`` (D27): a helper at the box; the requester answers its partner's
     with ``start`` and enters joint."""
     x, box = msg.sender, msg.box
     if msg.a != u.i:
@@ -177,7 +177,7 @@ def hear_prepared(u: Update, msg: Message) -> None:
 
 
 def hear_start(u: Update, msg: Message) -> None:
-    """``start(x, j, a)`` (D27): x is on push(j) with partner a; it starts me if I am a."""
+    """3b, ``start(x, j, a)`` (D27): x is on push(j) with partner a; it starts me if I am a."""
     x, box = msg.sender, msg.box
     hear(u, box, x)
     if u.req_age[box * u.n + x] < u.request_cap:  # the start names the partner of a live request
@@ -187,7 +187,7 @@ def hear_start(u: Update, msg: Message) -> None:
 
 
 def hear_done(u: Update, msg: Message) -> None:
-    """``done(x, j)`` (D20): box j is at the wall."""
+    """3b, ``done(x, j)`` (D20): box j is at the wall."""
     u.done[msg.box] = 1
 
 
@@ -204,7 +204,7 @@ HEARING: Final[tuple[Callable[[Update, Message], None], ...]] = (
 messages does, indexed by its kind. The inbox is sorted by (kind, sender, ...)."""
 
 
-# --- 3c ------------------------------------------------------------------------------------------
+# --- 3c. Partner liveness ------------------------------------------------------------------------
 def partner_liveness(u: Update) -> None:
     """3c (D12): a partner silent for tau is presumed stopped; the requester asks again."""
     if u.phase in (P_PAIRED, P_JOINT) and u.partner_age >= u.tau:
@@ -213,7 +213,7 @@ def partner_liveness(u: Update) -> None:
             u.sent.append(Message(REQUEST, u.i, u.own_box, u.record.rtype, NONE))
 
 
-# --- 3e ------------------------------------------------------------------------------------------
+# --- 3e. Release and activation ------------------------------------------------------------------
 def release(u: Update) -> None:
     """3e, release (spec/motivation.md section 4, D19): an active slot that fell to 0 is left.
     A behaviour released in this tick says only ready: what hearing produced for it (a start,
@@ -258,7 +258,7 @@ def activation_key(scenario: Scenario, i: int, slot: int) -> tuple[int, int, int
     return (-scenario.boxes[box].priority, int(k == NONE), (box - i) % scenario.m, k)
 
 
-# --- 3f ------------------------------------------------------------------------------------------
+# --- 3f. Handshake progress and periodic sends ---------------------------------------------------
 def handshake_progress(u: Update) -> None:
     """3f (spec/handshake.md section 2, D13, D22, D27): an active robot that did not activate
     moves on when its search ends, and re-broadcasts its phase's message every period."""
@@ -292,7 +292,7 @@ def periodic_message(i: int, phase: int, box: int, k: int, rtype: int, partner: 
     return Message(DECLARE, i, box, k)
 
 
-# --- 3g ------------------------------------------------------------------------------------------
+# --- 3g. Write-back ------------------------------------------------------------------------------
 def write_back(u: Update, outbox: list[Message]) -> RobotState:
     """3g (spec/model.md section 2.3, "Normalisation"): the new record, with the fields that
     carry no information set to fixed values; what the update sent goes to the outbox."""

@@ -47,11 +47,11 @@ def step(
     strength = list(state.strength)
     fired = list(state.fired)
     robots = list(state.robots)
-    # 1. faults
+    # 1. Faults
     faults(scenario, choice, robots, alive, strength, fired)
-    # 2. the channel
+    # 2. Channel
     inbox, held, lost = channel(state, choice, alive)
-    # 3. every live robot decides
+    # 3. Robots decide
     found = set(choice.found)
     outbox: list[Message] = []
     for i in range(len(robots)):
@@ -74,18 +74,18 @@ def step(
             mine[key] = (decided, tuple(said))
         robots[i], sent_now = mine[key]
         outbox.extend(sent_now)
-    # 4. the world push
+    # 4. World push
     remaining = list(state.remaining)
     moved = push(scenario, rules, robots, alive, strength, remaining)
-    # 5. sensing
+    # 5. Sensing
     for i in range(len(robots)):
         if alive[i] and robots[i].phase in PUSHING_PHASES:
             robots[i] = sense(scenario, rules, i, robots[i], moved, remaining, outbox)
     if sent is not None:
         sent.extend(outbox)
-    # 6. new copies
+    # 6. New copies
     broadcast(outbox, alive, held)
-    # 7. bookkeeping
+    # 7. Bookkeeping
     held.sort()
     return new_state(
         tuple(robots),
