@@ -23,7 +23,7 @@ def catalogue(props: Sequence[Property]) -> list[str]:
 
 
 def mutants() -> list[str]:
-    return [f"{name:22} {what}" for name, what in MUTANTS.items()]
+    return [f"{name:22} {mutant.summary}" for name, mutant in MUTANTS.items()]
 
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:
