@@ -85,6 +85,9 @@ class Property:
     trigger: Instances | None = None
     goal: Instances | None = None
     persists: Classes | None = None
+    instances: Callable[[Scenario], tuple[str, ...]] = lambda sc: ()
+    """What each instance of a liveness property is about, in words ("box b1"), in the order
+    of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
 
 
 # --- helpers over states -----------------------------------------------------------------------
@@ -309,6 +312,18 @@ def answered(sc: Scenario, s: State) -> tuple[bool, ...]:
     )
 
 
+def each_heavy_box(sc: Scenario) -> tuple[str, ...]:
+    return tuple(f"box {sc.boxes[j].name}" for j in heavy_boxes(sc))
+
+
+def each_robot_and_box(sc: Scenario) -> tuple[str, ...]:
+    return tuple(f"robot {r.name}, box {b.name}" for r in sc.robots for b in sc.boxes)
+
+
+def each_behaviour(sc: Scenario) -> tuple[str, ...]:
+    return tuple(f"robot {r.name}'s active behaviour" for r in sc.robots)
+
+
 def behaviours(sc: Scenario, s: State) -> tuple[int, ...]:
     """Per robot: its active behaviour, which no run may keep forever (-1 when idle)."""
     return tuple(-1 if r.behaviour == IDLE else r.behaviour for r in s.robots)
@@ -400,6 +415,7 @@ CATALOGUE: tuple[Property, ...] = (
         "motivation.md 3.6",
         "no robot keeps one active behaviour forever",
         persists=behaviours,
+        instances=each_behaviour,
     ),
     Property(
         "every-heavy-box-eventually-shared",
@@ -409,6 +425,7 @@ CATALOGUE: tuple[Property, ...] = (
         "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         goal=boxes_shared,
+        instances=each_heavy_box,
     ),
     Property(
         "every-request-eventually-answered",
@@ -419,6 +436,7 @@ CATALOGUE: tuple[Property, ...] = (
         applies=team_able,
         trigger=waiting_for_help,
         goal=answered,
+        instances=each_robot_and_box,
     ),
     Property(
         "mission-completes",
@@ -428,6 +446,7 @@ CATALOGUE: tuple[Property, ...] = (
         "no crash; any two robots that can push at all can push every box together",
         applies=team_able,
         goal=mission_done,
+        instances=lambda sc: ("the mission",),
     ),
     Property(
         "priority-preemption-possible",

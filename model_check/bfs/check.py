@@ -170,10 +170,11 @@ def check(
         lasso = find_lasso(graph, live.label, starts)
         if lasso is not None:
             what = "ends" if lasso.loop is None else "loops forever"
+            about = live.prop.instances(scenario)[live.instance]
             if live.prop.kind == Kind.RECURRENCE:
-                detail = f"a run keeps one class forever (instance {live.instance})"
+                detail = f"a run keeps {about} the same forever"
             else:
-                detail = f"a run {what} without the goal (instance {live.instance})"
+                detail = f"a run {what} without the goal ({about})"
             found[live.prop.name] = Verdict(live.prop, VIOLATED, detail, lasso)
     for p in witnesses:
         if p.name in seen:
