@@ -42,9 +42,9 @@ from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.standard import CHECKED, DEFAULT_SCENARIO, ROOT, SCENARIOS
 from reference import events
+from reference.errors import LogError, ScenarioError, TooLarge
 from reference.events import (
     COMPLETABLE,
-    LogError,
     dumps,
     end_line,
     header,
@@ -53,9 +53,9 @@ from reference.events import (
     tick_lines,
 )
 from reference.model import MUTANTS, Choice, State, initial
-from reference.scenario import Scenario, ScenarioError, load_scenario, size_text
+from reference.scenario import Scenario, load_scenario, size_text
 from reference.simulate import run, timeline
-from reference.trace import Output, TooLarge, trace_text, trace_to_itf
+from reference.trace import Output, trace_text, trace_to_itf
 
 
 class UsageError(Exception):

@@ -18,7 +18,8 @@ from typing import Any
 from model_check.engine import Lasso
 from model_check.explore import replay
 from model_check.standard import ROOT
-from reference.events import Invalid, show, strict_json
+from reference.errors import Invalid, ScenarioError, quote
+from reference.events import strict_json
 from reference.model import (
     MUTANTS,
     Choice,
@@ -30,7 +31,7 @@ from reference.model import (
     options,
     step,
 )
-from reference.scenario import Scenario, ScenarioError, describe, load_scenario, read_input
+from reference.scenario import Scenario, load_scenario, read_input
 from reference.simulate import Tick, timeline
 from reference.trace import (
     choice_from_itf,
@@ -130,7 +131,7 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
             )
         mutant = _meta_text(trace, "mutant") or ""
         if mutant not in MUTANTS and mutant:
-            raise Invalid(f"#meta.mutant: expected a known mutant, found {describe(mutant)}")
+            raise Invalid(f"#meta.mutant: expected a known mutant, found {quote(mutant)}")
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
     found = scenario_file if scenario_file is not None else locate(source, path)
@@ -168,13 +169,9 @@ def read_trace(path: str) -> dict[str, Any]:
     try:
         trace = strict_json(text)
         if not isinstance(trace, dict):
-            raise Invalid(
-                f"(top level): expected an ITF trace (a mapping), found {describe(trace)}"
-            )
+            raise Invalid(f"(top level): expected an ITF trace (a mapping), found {quote(trace)}")
         if not isinstance(trace.get("states"), list):
-            found = (
-                describe(trace["states"]) if "states" in trace else "nothing: the field is missing"
-            )
+            found = quote(trace["states"]) if "states" in trace else "nothing: the field is missing"
             raise Invalid(f"states: expected a list of states, found {found}")
         _meta(trace)
     except json.JSONDecodeError as e:
@@ -188,7 +185,7 @@ def _meta(value: dict[str, Any], where: str = "#meta") -> dict[str, Any]:
     """The ``#meta`` of the trace or of a state: optional, a mapping of anything."""
     meta = value.get("#meta", {})
     if not isinstance(meta, dict):
-        raise Invalid(f"{where}: expected a mapping, found {describe(meta)}")
+        raise Invalid(f"{where}: expected a mapping, found {quote(meta)}")
     return meta
 
 
@@ -198,7 +195,7 @@ def _meta_text(trace: dict[str, Any], key: str) -> str | None:
         return None
     value = meta[key]
     if not isinstance(value, str) or "\0" in value:
-        raise Invalid(f"#meta.{key}: expected a string with no NUL byte, found {describe(value)}")
+        raise Invalid(f"#meta.{key}: expected a string with no NUL byte, found {quote(value)}")
     return value
 
 
@@ -249,7 +246,7 @@ def _run(scenario: Scenario, trace: dict[str, Any]) -> Run:
     loop = trace["loop"]
     if not isinstance(loop, int) or isinstance(loop, bool) or not 0 <= loop < len(records):
         last = len(records) - 1
-        raise Invalid(f"loop: expected a state index between 0 and {last}, found {describe(loop)}")
+        raise Invalid(f"loop: expected a state index between 0 and {last}, found {quote(loop)}")
     back = choice_from_itf(expect_field(_meta(trace), "loop-choice", "#meta"), "#meta.loop-choice")
     return dataclasses.replace(run, loop=loop, back=back)
 
@@ -294,7 +291,8 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
             if picked[k] <= picked[k - 1]:
                 return (
                     f"{where}.{name}[{k}]: expected indices in increasing order without"
-                    f" repeats, found {show(picked[k])} after {show(picked[k - 1])}"
+                    f" repeats, found {quote(picked[k], json=True)}"
+                    f" after {quote(picked[k - 1], json=True)}"
                 )
     faults = dict(opts.faults)
     found = dict(opts.found)
@@ -311,7 +309,10 @@ def no_such_choice(scenario: Scenario, state: State, choice: Choice, where: str)
         for k, x in enumerate(getattr(choice, name)):
             if x not in allowed:
                 listed = f"one of {', '.join(map(str, allowed))}" if allowed else "there is none"
-                return f"{where}.{name}[{k}]: expected {what} ({listed}{why_none}), found {show(x)}"
+                return (
+                    f"{where}.{name}[{k}]: expected {what} ({listed}{why_none})"
+                    f", found {quote(x, json=True)}"
+                )
     musts = (
         ("faults", faults, "fault {} in it (it is forced in this tick)"),
         ("found", found, "robot {} in it (its search must end in this tick)"),
@@ -366,7 +367,9 @@ def _differences(scenario: Scenario, model: State, records: list[Any], t: int) -
             had = _count(len(b), "item", "items")
             found.append(f"{path} has {had} in the trace, {len(a)} in the model")
         elif a != b:
-            found.append(f"{path} is {show(b)} in the trace, {show(a)} in the model")
+            found.append(
+                f"{path} is {quote(b, json=True)} in the trace, {quote(a, json=True)} in the model"
+            )
 
     walk(state_to_itf(scenario, model, t), records[t], f"states[{t}]")
     return "; ".join(found) or "they differ"

@@ -26,13 +26,12 @@ from typing import Any
 from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds
 from model_check.explore import rss_mib
+from reference.errors import Invalid, LogError
 from reference.events import (
     COMPLETABLE,
     Event,
-    Invalid,
     Line,
     Log,
-    LogError,
     LogReader,
     Reader,
     observe,

@@ -17,6 +17,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, BinaryIO, NamedTuple
 
+from reference.errors import Invalid, LogError, quote
 from reference.model import (
     IDLE,
     JOINTLY,
@@ -187,10 +188,6 @@ def dumps(line: dict[str, Any]) -> str:
 
 
 # --- reading (spec/event-log.md section 5) ----------------------------------------------------
-class LogError(ValueError):
-    """An event log that cannot be judged, with where and why (exit 2)."""
-
-
 @dataclass(frozen=True)
 class Line:
     """One event of a log: its line number, its tick, the event in the model's terms."""
@@ -247,10 +244,6 @@ _FIELDS: dict[str, dict[str, str]] = {
         "source": "text?",
     },
 }
-
-
-class Invalid(Exception):
-    """A problem in one line of a log or one value of a trace; the caller adds the file."""
 
 
 def field_path(where: str, key: str) -> str:
@@ -331,15 +324,9 @@ def strict_json(text: str) -> Any:
         raise Invalid("not JSON this format allows (a number too long or too deep)") from None
 
 
-def show(value: object) -> str:
-    """A value as a message quotes it: as JSON, cut to 40 characters."""
-    text = json.dumps(value) if not isinstance(value, str) else repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
 def _number(value: object, name: str, low: int) -> int:
     if not isinstance(value, int) or isinstance(value, bool):
-        raise Invalid(f"{name}: expected a whole number, found {show(value)}")
+        raise Invalid(f"{name}: expected a whole number, found {quote(value, json=True)}")
     if not low <= value <= MAX_NUMBER:
         raise Invalid(f"{name}: expected a whole number in {low}..{MAX_NUMBER}, found {value}")
     return value
@@ -355,7 +342,8 @@ class Reader:
         if not isinstance(value, str) or value not in self.robots:
             known = ", ".join(self.robots)
             raise Invalid(
-                f"{name}: expected a robot of the scenario ({known}), found {show(value)}"
+                f"{name}: expected a robot of the scenario ({known}),"
+                f" found {quote(value, json=True)}"
             )
         return self.robots[value]
 
@@ -365,7 +353,9 @@ class Reader:
     def box(self, value: object, name: str) -> int:
         if not isinstance(value, str) or value not in self.boxes:
             known = ", ".join(self.boxes)
-            raise Invalid(f"{name}: expected a box of the scenario ({known}), found {show(value)}")
+            raise Invalid(
+                f"{name}: expected a box of the scenario ({known}), found {quote(value, json=True)}"
+            )
         return self.boxes[value]
 
     def fields(self, obj: dict[str, Any], table: dict[str, str], what: str) -> None:
@@ -380,7 +370,9 @@ class Reader:
     def message(self, obj: dict[str, Any], sender: int, what: str) -> Message:
         kind = obj["message"]
         if not isinstance(kind, str) or kind not in _MESSAGE:
-            raise Invalid(f"message: expected one of {', '.join(_MESSAGE)}, found {show(kind)}")
+            raise Invalid(
+                f"message: expected one of {', '.join(_MESSAGE)}, found {quote(kind, json=True)}"
+            )
         base = _FIELDS[obj["kind"]]
         self.fields(obj, {**base, **_MESSAGE[kind]}, f"{what} of {kind}")
         code = MESSAGE_KINDS.index(kind)
@@ -391,14 +383,18 @@ class Reader:
         if kind == "declare":
             a = self.robot_or_none(obj["requester"], "requester")
             if not isinstance(obj["jointly"], bool):
-                raise Invalid(f"jointly: expected true or false, found {show(obj['jointly'])}")
+                raise Invalid(
+                    f"jointly: expected true or false, found {quote(obj['jointly'], json=True)}"
+                )
             if obj["jointly"] and a == NONE:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
             types = {v: k for k, v in REQUEST_TYPES.items()}
             if obj["type"] not in types:
-                raise Invalid(f"type: expected 'heavy' or 'fault', found {show(obj['type'])}")
+                raise Invalid(
+                    f"type: expected 'heavy' or 'fault', found {quote(obj['type'], json=True)}"
+                )
             a, b = types[obj["type"]], self.robot_or_none(obj["partner"], "partner")
         elif kind in ("accept", "prepared"):
             a = self.robot(obj["requester"], "requester")
@@ -413,7 +409,7 @@ class Reader:
     def behaviour(self, obj: dict[str, Any], robot: int) -> int:
         task = obj["task"]
         if task not in ("push", "help"):
-            raise Invalid(f"task: expected 'push' or 'help', found {show(task)}")
+            raise Invalid(f"task: expected 'push' or 'help', found {quote(task, json=True)}")
         box = self.box(obj["box"], "box")
         if task == "push":
             if "requester" in obj:
@@ -459,7 +455,9 @@ class Reader:
                     raise Invalid("strength: a crash has no strength")
                 return tick, Event(kind, robot)
             if obj["fault"] != "partial":
-                raise Invalid(f"fault: expected 'crash' or 'partial', found {show(obj['fault'])}")
+                raise Invalid(
+                    f"fault: expected 'crash' or 'partial', found {quote(obj['fault'], json=True)}"
+                )
             if "strength" not in obj:
                 raise Invalid("fault: field 'strength' is missing (a partial fault names it)")
             return tick, Event(kind, robot, value=_number(obj["strength"], "strength", 0))
@@ -469,34 +467,40 @@ class Reader:
     def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
-            raise Invalid(f"format: expected {FORMAT!r}, found {show(obj['format'])}")
+            raise Invalid(f"format: expected {FORMAT!r}, found {quote(obj['format'], json=True)}")
         if _number(obj["version"], "version", 0) != VERSION:
-            raise Invalid(f"version: expected {VERSION}, found {show(obj['version'])}")
+            raise Invalid(f"version: expected {VERSION}, found {quote(obj['version'], json=True)}")
         if obj["scenario"] != self.scenario.name:
             raise Invalid(
-                f"scenario: the log is of {show(obj['scenario'])}, "
+                f"scenario: the log is of {quote(obj['scenario'], json=True)}, "
                 f"but the scenario given is {self.scenario.name!r}"
             )
         if "source" in obj and not isinstance(obj["source"], str):
-            raise Invalid(f"source: expected text, found {show(obj['source'])}")
+            raise Invalid(f"source: expected text, found {quote(obj['source'], json=True)}")
         complete = obj["complete"]
         if not isinstance(complete, list):
-            raise Invalid(f"complete: expected a list of event kinds, found {show(complete)}")
+            raise Invalid(
+                f"complete: expected a list of event kinds, found {quote(complete, json=True)}"
+            )
         for kind in complete:
             if kind == "motivation":
                 raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
             if kind not in COMPLETABLE:
                 choices = ", ".join(COMPLETABLE)
-                raise Invalid(f"complete: expected kinds among {choices}, found {show(kind)}")
+                raise Invalid(
+                    f"complete: expected kinds among {choices}, found {quote(kind, json=True)}"
+                )
         if len(set(complete)) != len(complete):
             raise Invalid("complete: a kind is listed twice")
         gaps = obj.get("gaps", [])
         if not isinstance(gaps, list):
-            raise Invalid(f"gaps: expected a list of [first, last] ticks, found {show(gaps)}")
+            raise Invalid(
+                f"gaps: expected a list of [first, last] ticks, found {quote(gaps, json=True)}"
+            )
         ranges: list[tuple[int, int]] = []
         for g in gaps:
             if not isinstance(g, list) or len(g) != 2:
-                raise Invalid(f"gaps: expected [first, last] ticks, found {show(g)}")
+                raise Invalid(f"gaps: expected [first, last] ticks, found {quote(g, json=True)}")
             a, b = _number(g[0], "gaps", 1), _number(g[1], "gaps", 1)
             if a > b:
                 raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
@@ -641,7 +645,7 @@ def _object(raw: bytes, length: int) -> dict[str, Any]:
         raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
     if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
         kinds = ", ".join(_FIELDS)
-        raise Invalid(f"kind: expected one of {kinds}, found {show(obj.get('kind'))}")
+        raise Invalid(f"kind: expected one of {kinds}, found {quote(obj.get('kind'), json=True)}")
     return obj
 
 

@@ -16,13 +16,11 @@ import difflib
 import functools
 import importlib.resources
 import json
-import math
 import os
 import re
 import stat
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from datetime import date
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -30,6 +28,8 @@ import jsonschema
 import jsonschema.validators
 import yaml
 from jsonschema.exceptions import ValidationError
+
+from reference.errors import ScenarioError, quote
 
 HEAVY, FAULT = 0, 1
 REQUEST_TYPES = ("heavy", "fault")
@@ -131,10 +131,6 @@ class Scenario:
     @functools.cached_property
     def m(self) -> int:
         return len(self.boxes)
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot be run, with where and why (spec/scenario-format.md section 4)."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -275,7 +271,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(
             f"{source}:{lines.line(())}: expected a mapping at the top level (name, robots,"
-            f" boxes, ...), found {describe(data)}"
+            f" boxes, ...), found {quote(data)}"
         )
     _raise_first(source, _schema_problems(data, lines))
     scenario = _build(data, source)
@@ -623,7 +619,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
                 lines.line(path),
                 path,
                 f"expected an integer <= {MAX_INTEGER} (every integer of a scenario is),"
-                f" found {describe(instance, error.schema)}",
+                f" found {quote(instance, _expected(error.schema))}",
             )
         ]
     if kind == "additionalProperties":
@@ -648,8 +644,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
             _Problem.at(
                 lines.line((*path, name)),
                 (*path, name),
-                f"expected no {name} field{_condition(schema_path)},"
-                f" found {describe(instance[name])}",
+                f"expected no {name} field{_condition(schema_path)}, found {quote(instance[name])}",
             )
             for name in value["required"]
             if name in instance
@@ -685,7 +680,7 @@ def _translate(error: ValidationError, lines: _Lines) -> list[_Problem]:
         _Problem.at(
             lines.line(path),
             path,
-            f"expected {_describe(error.schema)}, found {describe(instance, error.schema)}",
+            f"expected {_describe(error.schema)}, found {quote(instance, _expected(error.schema))}",
         )
     ]
 
@@ -765,47 +760,11 @@ def _plural(description: str) -> str:
     return description
 
 
-def describe(value: object, schema: Any = None) -> str:
-    """``value`` in words, for the "found" half of a message."""
-    expected = _resolve(schema).get("type") if isinstance(_resolve(schema), dict) else None
-    if isinstance(value, bool):
-        text = f"the boolean {str(value).lower()}"
-        if expected in ("integer", "number"):
-            return text + " (a boolean is not a number)"
-        if expected == "string":
-            return text + " (YAML reads unquoted true/false/yes/no/on/off as booleans; quote it)"
-        return text
-    if value is None:
-        return "an empty value (null)"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "infinity" if value > 0 else "minus infinity"
-        if expected == "integer" and value.is_integer():
-            return f"{value!r} (a number with a decimal point; write {int(value)})"
-        return repr(value)
-    if isinstance(value, str):
-        if not value:
-            return "an empty string"
-        shown = value if len(value) <= 40 else value[:37] + "..."
-        return f"the string {shown!r}"
-    if isinstance(value, date):
-        text = f"the date {value.isoformat()}"
-        return text + " (quote it to mean text)" if expected == "string" else text
-    if isinstance(value, list):
-        if not value:
-            return "an empty list"
-        return f"a list of {len(value)} item{'s' if len(value) != 1 else ''}"
-    if isinstance(value, dict):
-        return "a mapping" if value else "an empty mapping"
-    if isinstance(value, bytes):
-        return "binary data"
-    if isinstance(value, (set, frozenset)):
-        return "a set"
-    return f"a value of type {type(value).__name__}"
+def _expected(schema: Any) -> str | None:
+    """The type ``schema`` accepts, for :func:`quote`'s hint; None for none or several."""
+    schema = _resolve(schema)
+    kind = schema.get("type") if isinstance(schema, dict) else None
+    return kind if isinstance(kind, str) else None
 
 
 # --- building the dataclasses ---------------------------------------------------------------
@@ -1016,7 +975,7 @@ def _semantic_problems(sc: Scenario, data: Mapping[str, Any], lines: _Lines) -> 
     if not 0.0 <= sc.simulation.loss_probability <= 1.0:  # only nan gets past the schema
         add(
             ("simulation", "loss_probability"),
-            f"expected a number between 0 and 1, found {describe(sc.simulation.loss_probability)}",
+            f"expected a number between 0 and 1, found {quote(sc.simulation.loss_probability)}",
         )
 
     # 3.8 faults name robots of the team, leave a partial robot weaker, crash a robot once.

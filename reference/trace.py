@@ -18,7 +18,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from reference.events import Invalid, field_path
+from reference.errors import Invalid, TooLarge, quote
+from reference.events import field_path
 from reference.model import (
     MESSAGE_KINDS,
     PHASES,
@@ -30,7 +31,7 @@ from reference.model import (
     initial,
     slot_name,
 )
-from reference.scenario import Scenario, describe
+from reference.scenario import Scenario
 
 FORMAT = "ITF"
 FORMAT_DESCRIPTION = "https://apalache-mc.org/docs/adr/015adr-trace.html"
@@ -41,7 +42,6 @@ _LABELS = ("doing", "phase_name")
 """Robot fields derived for a reader: allowed in a trace, never read back."""
 _RECORD_FIELDS = ("alive", "strength", *_ROBOT_FIELDS)
 _COPY_FIELDS = ("receiver", "kind", "sender", "box", "a", "b", "age")
-_INTEGER = {"type": "integer"}
 
 
 def state_to_itf(scenario: Scenario, state: State, tick: int) -> dict[str, Any]:
@@ -94,7 +94,7 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         at = f"{where}.robots.{name}"
         robot = expect_record(records[name], at, _RECORD_FIELDS, "a robot record", _LABELS)
         if not isinstance(robot["alive"], bool):
-            raise Invalid(f"{at}.alive: expected true or false, found {describe(robot['alive'])}")
+            raise Invalid(f"{at}.alive: expected true or false, found {quote(robot['alive'])}")
         alive.append(int(robot["alive"]))
         strength.append(_integer(robot["strength"], f"{at}.strength"))
         fields: dict[str, Any] = {}
@@ -114,9 +114,7 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         box = expect_record(records[name], at, ("remaining",), "a box record")
         remaining.append(_integer(box["remaining"], f"{at}.remaining"))
     if not isinstance(rec["channel"], list):
-        raise Invalid(
-            f"{where}.channel: expected a list of copies, found {describe(rec['channel'])}"
-        )
+        raise Invalid(f"{where}.channel: expected a list of copies, found {quote(rec['channel'])}")
     return State(
         robots=tuple(robots),
         remaining=tuple(remaining),
@@ -134,7 +132,7 @@ def _copy(value: object, where: str) -> Copy:
     kind = rec["kind"]
     if not isinstance(kind, str) or kind not in MESSAGE_KINDS:
         kinds = ", ".join(MESSAGE_KINDS)
-        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {describe(kind)}")
+        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {quote(kind)}")
     n = {name: _integer(rec[name], f"{where}.{name}") for name in _COPY_FIELDS if name != "kind"}
     msg = Message(MESSAGE_KINDS.index(kind), n["sender"], n["box"], n["a"], n["b"])
     return Copy(n["receiver"], msg, n["age"])
@@ -157,7 +155,7 @@ def expect_record(
     """``value`` as a mapping with every one of ``fields``, and nothing else but ``extra``; a
     field of neither is refused, not skipped, so a misspelt field is never read as missing."""
     if not isinstance(value, dict):
-        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
+        raise Invalid(f"{where}: expected {what}, found {quote(value)}")
     for key in value:
         if key not in fields and key not in extra:
             known = ", ".join(fields)
@@ -181,13 +179,13 @@ def _integer(value: object, where: str) -> int:
     # Plain JSON integers only (section 3): int(x) would read 2.7 as 2, "2" as 2, true as 1.
     if isinstance(value, int) and not isinstance(value, bool):
         return value
-    raise Invalid(f"{where}: expected an integer, found {describe(value, _INTEGER)}")
+    raise Invalid(f"{where}: expected an integer, found {quote(value, 'integer')}")
 
 
 def _integers(value: object, where: str, length: int | None = None) -> tuple[int, ...]:
     if not isinstance(value, list) or (length is not None and len(value) != length):
         what = "a list of integers" if length is None else f"a list of {length} integers"
-        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
+        raise Invalid(f"{where}: expected {what}, found {quote(value)}")
     return tuple(_integer(x, f"{where}[{i}]") for i, x in enumerate(value))
 
 
@@ -239,15 +237,6 @@ def trace_text(trace: dict[str, Any]) -> Iterator[str]:
     for k, state in enumerate(trace["states"]):
         yield (between if k else head) + json.dumps(state, indent=1).replace("\n", indent)
     yield tail + "\n"
-
-
-class TooLarge(ValueError):
-    """Text longer than the limit it was written under (:class:`Output`)."""
-
-    def __init__(self, target: Path, limit: int) -> None:
-        super().__init__(f"{target}: expected at most {limit} bytes, found more")
-        self.target = target
-        self.limit = limit
 
 
 class Output:

@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from model_check.strategies import event_logs
 from reference import events
-from reference.events import COMPLETABLE, LogError, dumps, open_log, parse_log, read_log
+from reference.errors import Invalid, LogError
+from reference.events import COMPLETABLE, dumps, open_log, parse_log, read_log
 from reference.scenario import Scenario, load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR
@@ -408,7 +409,7 @@ def test_a_repeated_key_is_named_by_its_path(value: object, data: st.DataObject)
     obj[marker] = None  # the repeat goes where the marker is
     text = json.dumps(value).replace(json.dumps(marker), json.dumps(key), 1)
     expected = f"{where}: field {key!r} appears twice" if where else f"field {key!r} appears twice"
-    with pytest.raises(events.Invalid) as raised:
+    with pytest.raises(Invalid) as raised:
         events.strict_json(text)
     # Only the edited object repeats a key (drawn keys are too short to be the marker).
     assert str(raised.value) == expected

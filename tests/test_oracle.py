@@ -29,11 +29,11 @@ from model_check.oracle import (
 )
 from model_check.strategies import event_logs, runs, scenarios
 from model_check.vectors import FOLDER, manifest, vectors
+from reference.errors import LogError
 from reference.events import (
     COMPLETABLE,
     Event,
     Line,
-    LogError,
     dumps,
     observe,
     open_log,

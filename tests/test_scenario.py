@@ -15,6 +15,7 @@ import yaml
 from hypothesis import given
 from hypothesis import strategies as st
 
+from reference.errors import ScenarioError
 from reference.scenario import (
     Box,
     Channel,
@@ -22,7 +23,6 @@ from reference.scenario import (
     Params,
     Robot,
     Scenario,
-    ScenarioError,
     Simulation,
     load_scenario,
     parse_scenario,

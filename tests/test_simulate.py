@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 
 from model_check.counterexample import portable
 from model_check.strategies import runs, scenarios
+from reference.errors import TooLarge
 from reference.model import (
     ACCEPT,
     DONE,
@@ -38,7 +39,7 @@ from reference.model import (
 )
 from reference.scenario import Scenario, load_scenario
 from reference.simulate import Tick, run
-from reference.trace import TooLarge, trace_text, trace_to_itf, write_text
+from reference.trace import trace_text, trace_to_itf, write_text
 
 from .conftest import SCENARIO_DIR
 
