@@ -42,7 +42,8 @@ from model_check.engine import Bounds
 from model_check.explore import Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
 from model_check.standard import SCENARIOS
-from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
+from reference.scenario import Box, Channel, Robot, Scenario, validate
+from reference.scenario_yaml import load_scenario
 
 T = TypeVar("T")
 
@@ -238,14 +239,14 @@ def ladder_scenario(robots: int, boxes: int, delay: int, loss: int) -> Scenario:
     ``boxes`` boxes at distance 2 alternating heavy (3) and light (2), heavy first so that even
     one box needs help; a channel with delay [0, ``delay``] and ``loss`` losses.
 
-    Valid by construction for the loader's rules: the default tau (8) is at least
+    Valid (``validate`` checks it): the default tau (8) is at least
     max(broadcast_period, request_period) + delay + 1 for delay <= 5, and two robots of
     strength 2 move a heavy box.
     """
     team = tuple(Robot(f"r{i}", 3 if robots >= 3 and i == robots - 1 else 2) for i in range(robots))
     load = tuple(Box(f"b{j}", 3 if j % 2 == 0 else 2, 2) for j in range(boxes))
     name = f"ladder-r{robots}-b{boxes}-d{delay}-l{loss}"
-    return Scenario(name, team, load, Channel(0, delay, loss))
+    return validate(Scenario(name, team, load, Channel(0, delay, loss)))
 
 
 def ladder_rungs() -> list[Rung]:

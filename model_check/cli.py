@@ -52,8 +52,10 @@ from reference.events import (
     open_log,
     tick_lines,
 )
+from reference.io import size_text
 from reference.model import MUTANTS, Choice, State, initial
-from reference.scenario import Scenario, load_scenario, size_text
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 from reference.simulate import run, timeline
 from reference.trace import Output, trace_text, trace_to_itf
 

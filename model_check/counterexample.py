@@ -20,6 +20,7 @@ from model_check.explore import replay
 from model_check.standard import ROOT
 from reference.errors import Invalid, ScenarioError, quote
 from reference.events import strict_json
+from reference.io import read_input
 from reference.model import (
     MUTANTS,
     Choice,
@@ -31,7 +32,8 @@ from reference.model import (
     options,
     step,
 )
-from reference.scenario import Scenario, load_scenario, read_input
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 from reference.simulate import Tick, timeline
 from reference.trace import (
     choice_from_itf,

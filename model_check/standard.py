@@ -40,7 +40,7 @@ def state_space(scenario_name: str, mutant: str = "") -> dict[str, int] | None:
     """States, transitions and depth of the whole graph (None past ``MUTANT_STATES``)."""
     from model_check.engine import Bounds
     from model_check.explore import explore
-    from reference.scenario import load_scenario
+    from reference.scenario_yaml import load_scenario
 
     scenario = load_scenario(str(SCENARIOS / f"{scenario_name}.yaml"))
     bounds = Bounds(max_states=MUTANT_STATES) if mutant else Bounds()

@@ -13,7 +13,16 @@ from hypothesis import strategies as st
 
 from reference.events import COMPLETABLE, event_to_json, header, observe
 from reference.model import Choice, Message, State, choices, initial, is_terminal, step
-from reference.scenario import Box, Channel, Fault, Params, Robot, Scenario, Simulation
+from reference.scenario import (
+    Box,
+    Channel,
+    Fault,
+    Params,
+    Robot,
+    Scenario,
+    Simulation,
+    validate,
+)
 
 
 @st.composite
@@ -41,7 +50,7 @@ def params(draw: st.DrawFn, d_max: int) -> Params:
 
 @st.composite
 def scenarios(draw: st.DrawFn, max_robots: int = 3, max_boxes: int = 2) -> Scenario:
-    """Valid scenarios (spec/scenario-format.md section 3 holds for every one)."""
+    """Valid scenarios: spec/scenario-format.md section 3 holds for every one (``validate``)."""
     n = draw(st.integers(2, max_robots))
     m = draw(st.integers(1, max_boxes))
     d_min = draw(st.integers(0, 1))
@@ -87,14 +96,8 @@ def scenarios(draw: st.DrawFn, max_robots: int = 3, max_boxes: int = 2) -> Scena
             )
         )
     channel = Channel(d_min, d_max, draw(st.integers(0, 1)))
-    return Scenario(
-        "generated",
-        robots,
-        tuple(boxes),
-        channel,
-        tuple(faults),
-        Simulation(ticks=60, loss_probability=0.2),
-    )
+    simulation = Simulation(ticks=60, loss_probability=0.2)
+    return validate(Scenario("generated", robots, tuple(boxes), channel, tuple(faults), simulation))
 
 
 @st.composite

@@ -28,7 +28,8 @@ from typing import Any, NamedTuple
 from model_check.standard import ROOT, SCENARIOS, SEEDS, TRACES
 from reference.events import COMPLETABLE, Event, dumps, log_lines, observe
 from reference.model import ACCEPT, REQUEST, Choice, Message, State, initial, step
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 from reference.simulate import run
 from reference.trace import write_text
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, BinaryIO, NamedTuple
 
 from reference.errors import Invalid, LogError, quote
+from reference.io import cannot_read, open_input, too_large
 from reference.model import (
     IDLE,
     JOINTLY,
@@ -29,7 +30,7 @@ from reference.model import (
     help_slot,
     slot_task,
 )
-from reference.scenario import FAULT, HEAVY, Scenario, cannot_read, open_input, too_large
+from reference.scenario import FAULT, HEAVY, Scenario
 
 FORMAT = "help-alliance-events"
 VERSION = 1

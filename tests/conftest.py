@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from reference.scenario import Box, Channel, Fault, Params, Robot, Scenario, load_scenario
+from reference.scenario import Box, Channel, Fault, Params, Robot, Scenario
+from reference.scenario_yaml import load_scenario
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 STANDARD = sorted(SCENARIO_DIR.glob("*.yaml"))

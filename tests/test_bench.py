@@ -13,7 +13,8 @@ from dataclasses import replace
 import pytest
 
 from model_check.bench import add_parser, ladder_rungs, run_bench
-from reference.scenario import Scenario, parse_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import parse_scenario
 
 FIELDS = {
     "name",

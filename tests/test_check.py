@@ -42,7 +42,7 @@ from model_check.properties import CATALOGUE
 from model_check.standard import CHECKED, SCENARIOS
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, Choice, choices, initial, step
-from reference.scenario import load_scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
 

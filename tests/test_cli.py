@@ -20,7 +20,7 @@ from model_check import counterexample
 from model_check.cli import main
 from model_check.counterexample import trace_path
 from reference import events
-from reference.scenario import load_scenario
+from reference.scenario_yaml import load_scenario
 from reference.trace import Output
 
 from .conftest import STANDARD, cli

@@ -16,7 +16,8 @@ from model_check.strategies import event_logs
 from reference import events
 from reference.errors import Invalid, LogError
 from reference.events import COMPLETABLE, dumps, open_log, parse_log, read_log
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR
 

@@ -29,7 +29,8 @@ from model_check.explore import (
 from model_check.properties import BY_NAME
 from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, State, initial, successors
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import SCENARIO_DIR, make
 

@@ -13,7 +13,7 @@ import pytest
 from model_check.engine import Bounds
 from model_check.oracle import conform
 from reference.events import parse_log
-from reference.scenario import load_scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import STANDARD
 

@@ -41,7 +41,8 @@ from reference.events import (
     read_log,
 )
 from reference.model import Message, State, choices, initial, iter_choices, step
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR, cli
 

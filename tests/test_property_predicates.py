@@ -28,7 +28,8 @@ from reference.model import (
     initial,
     successors,
 )
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import SCENARIO_DIR
 

@@ -37,7 +37,8 @@ from reference.model import (
     iter_choices,
     slot_task,
 )
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 from reference.simulate import Tick, run
 from reference.trace import trace_text, trace_to_itf, write_text
 

@@ -14,7 +14,8 @@ from reference.model import (
     options,
     step,
 )
-from reference.scenario import Scenario, load_scenario, parse_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario, parse_scenario
 
 from .conftest import SCENARIO_DIR
 
