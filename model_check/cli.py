@@ -41,23 +41,17 @@ from model_check.explore import default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.standard import CHECKED, DEFAULT_SCENARIO, ROOT, SCENARIOS
-from reference import events
 from reference.errors import LogError, ScenarioError, TooLarge
-from reference.events import (
-    COMPLETABLE,
-    dumps,
-    end_line,
-    header,
-    observe,
-    open_log,
-    tick_lines,
-)
-from reference.io import size_text
+from reference.formats import event_log
+from reference.formats.event_log import COMPLETABLE, dumps, end_line, header, open_log, tick_lines
+from reference.formats.itf import trace_text, trace_to_itf
+from reference.io import Output, size_text
 from reference.model import MUTANTS, Choice, State, initial
+from reference.observe import observe
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
-from reference.simulate import run, timeline
-from reference.trace import Output, trace_text, trace_to_itf
+from reference.simulate import run
+from reference.timeline import timeline
 
 
 class UsageError(Exception):
@@ -182,7 +176,7 @@ def _simulate(args: argparse.Namespace) -> int:
             trace_out = Output(args.out, counterexample.MAX_TRACE_BYTES)
             outputs.append(trace_out)
         if args.log is not None:
-            log_out = Output(args.log, events.MAX_LOG_BYTES)
+            log_out = Output(args.log, event_log.MAX_LOG_BYTES)
             outputs.append(log_out)
             log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
         print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")

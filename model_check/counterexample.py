@@ -19,8 +19,17 @@ from model_check.engine import Lasso
 from model_check.explore import replay
 from model_check.standard import ROOT
 from reference.errors import Invalid, ScenarioError, quote
-from reference.events import strict_json
-from reference.io import read_input
+from reference.formats.itf import (
+    choice_from_itf,
+    choice_to_itf,
+    expect_field,
+    state_from_itf,
+    state_to_itf,
+    trace_text,
+    trace_to_itf,
+)
+from reference.formats.strict_json import strict_json
+from reference.io import read_input, write_text
 from reference.model import (
     MUTANTS,
     Choice,
@@ -34,17 +43,8 @@ from reference.model import (
 )
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
-from reference.simulate import Tick, timeline
-from reference.trace import (
-    choice_from_itf,
-    choice_to_itf,
-    expect_field,
-    state_from_itf,
-    state_to_itf,
-    trace_text,
-    trace_to_itf,
-    write_text,
-)
+from reference.simulate import Tick
+from reference.timeline import timeline
 
 
 def portable(scenario_file: str, trace: str | os.PathLike[str]) -> str:

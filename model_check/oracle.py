@@ -4,7 +4,7 @@ The oracle is a constrained exploration, the product of the model with the log, 
 validation does it: tick by tick it keeps every model state that agrees with everything
 logged so far (the *frontier*), steps each through every environment choice with
 ``reference.model.step``, and keeps the successors whose observed events
-(``reference.events.observe``) agree with the log's lines of that tick. A log that shows every
+(``reference.observe.observe``) agree with the log's lines of that tick. A log that shows every
 choice keeps the frontier at one state or a few (a linear replay); a partial log makes it
 search. It knows no rule of the model; its explanations read the factors ``step`` records.
 
@@ -27,15 +27,7 @@ from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds
 from model_check.explore import rss_mib
 from reference.errors import Invalid, LogError
-from reference.events import (
-    COMPLETABLE,
-    Event,
-    Line,
-    Log,
-    LogReader,
-    Reader,
-    observe,
-)
+from reference.formats.event_log import COMPLETABLE, Line, Log, LogReader, Reader
 from reference.model import (
     ACCEPT,
     DECLARE,
@@ -64,8 +56,9 @@ from reference.model import (
     slot_task,
     step,
 )
+from reference.observe import Event, observe
 from reference.scenario import Scenario
-from reference.simulate import describe_factors, describe_message
+from reference.timeline import describe_factors, describe_message
 
 CHECK_EVERY = 256
 """The bounds are looked at every this many environment choices of a state and every this

@@ -11,8 +11,9 @@ from typing import Any
 
 from hypothesis import strategies as st
 
-from reference.events import COMPLETABLE, event_to_json, header, observe
+from reference.formats.event_log import COMPLETABLE, event_to_json, header
 from reference.model import Choice, Message, State, choices, initial, is_terminal, step
+from reference.observe import observe
 from reference.scenario import (
     Box,
     Channel,

@@ -26,12 +26,13 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from model_check.standard import ROOT, SCENARIOS, SEEDS, TRACES
-from reference.events import COMPLETABLE, Event, dumps, log_lines, observe
+from reference.formats.event_log import COMPLETABLE, dumps, log_lines
+from reference.io import write_text
 from reference.model import ACCEPT, REQUEST, Choice, Message, State, initial, step
+from reference.observe import Event, observe
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 from reference.simulate import run
-from reference.trace import write_text
 
 FOLDER = TRACES / "conformance"
 WIDE = {"four-robots-two-heavy-lossy"}

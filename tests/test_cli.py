@@ -19,9 +19,9 @@ from model_check import cli as cli_module
 from model_check import counterexample
 from model_check.cli import main
 from model_check.counterexample import trace_path
-from reference import events
+from reference.formats import event_log
+from reference.io import Output
 from reference.scenario_yaml import load_scenario
-from reference.trace import Output
 
 from .conftest import STANDARD, cli
 
@@ -242,7 +242,7 @@ def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
     size = log.stat().st_size
     out = tmp_path / "t.itf.json"
     out.write_text("old")
-    monkeypatch.setattr(events, "MAX_LOG_BYTES", size - 1)
+    monkeypatch.setattr(event_log, "MAX_LOG_BYTES", size - 1)
     capsys.readouterr()
     refused = tmp_path / "refused.jsonl"
     assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 2
@@ -252,7 +252,7 @@ def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
     )
     assert sorted(tmp_path.iterdir()) == [log, out]
     assert out.read_text() == "old"
-    monkeypatch.setattr(events, "MAX_LOG_BYTES", size)
+    monkeypatch.setattr(event_log, "MAX_LOG_BYTES", size)
     assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 0
     assert refused.read_bytes() == log.read_bytes()
 

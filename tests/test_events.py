@@ -13,9 +13,10 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import event_logs
-from reference import events
 from reference.errors import Invalid, LogError
-from reference.events import COMPLETABLE, dumps, open_log, parse_log, read_log
+from reference.formats import event_log
+from reference.formats.event_log import COMPLETABLE, dumps, open_log, parse_log, read_log
+from reference.formats.strict_json import field_path, strict_json
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
@@ -364,7 +365,7 @@ def test_a_log_too_large_is_refused_before_a_line_is_read(
     """Section 5: a file larger than the cap is refused before its first line is read (its
     first line is not JSON, and that is not what is said); a device of unknown size, once the
     cap is read."""
-    monkeypatch.setattr(events, "MAX_LOG_BYTES", 100)
+    monkeypatch.setattr(event_log, "MAX_LOG_BYTES", 100)
     path = tmp_path / "big.jsonl"
     path.write_bytes(b"{nope\n" * 20)
     with pytest.raises(LogError, match=r"big\.jsonl: cannot read the log: expected at most 100"):
@@ -395,7 +396,7 @@ def test_a_repeated_key_is_named_by_its_path(value: object, data: st.DataObject)
         if isinstance(v, dict):
             paths.append((where, v))
             for k, item in v.items():
-                walk(item, events.field_path(where, k))
+                walk(item, field_path(where, k))
         elif isinstance(v, list):
             for i, item in enumerate(v):
                 walk(item, f"{where}[{i}]")
@@ -411,6 +412,6 @@ def test_a_repeated_key_is_named_by_its_path(value: object, data: st.DataObject)
     text = json.dumps(value).replace(json.dumps(marker), json.dumps(key), 1)
     expected = f"{where}: field {key!r} appears twice" if where else f"field {key!r} appears twice"
     with pytest.raises(Invalid) as raised:
-        events.strict_json(text)
+        strict_json(text)
     # Only the edited object repeats a key (drawn keys are too short to be the marker).
     assert str(raised.value) == expected

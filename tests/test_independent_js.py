@@ -12,7 +12,7 @@ import pytest
 
 from model_check.engine import Bounds
 from model_check.oracle import conform
-from reference.events import parse_log
+from reference.formats.event_log import parse_log
 from reference.scenario_yaml import load_scenario
 
 from .conftest import STANDARD

@@ -30,17 +30,9 @@ from model_check.oracle import (
 from model_check.strategies import event_logs, runs, scenarios
 from model_check.vectors import FOLDER, manifest, vectors
 from reference.errors import LogError
-from reference.events import (
-    COMPLETABLE,
-    Event,
-    Line,
-    dumps,
-    observe,
-    open_log,
-    parse_log,
-    read_log,
-)
+from reference.formats.event_log import COMPLETABLE, Line, dumps, open_log, parse_log, read_log
 from reference.model import Message, State, choices, initial, iter_choices, step
+from reference.observe import Event, observe
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
@@ -645,7 +637,7 @@ def test_mutant_logs_diverge_where_the_mutant_differs() -> None:
 
 
 def _log_text(scenario: Scenario, events: list[tuple[int, list[Event]]], end: int) -> list[str]:
-    from reference.events import log_lines
+    from reference.formats.event_log import log_lines
 
     model = dataclasses.replace(scenario, mutant="")
     return log_lines(model, events, end)

@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import scenarios
+from reference.formats.itf import choice_from_itf, state_from_itf, trace_text, trace_to_itf
 from reference.model import (
     IDLE,
     P_H_JOINT,
@@ -33,7 +34,6 @@ from reference.model import (
 )
 from reference.scenario import Scenario
 from reference.simulate import draw
-from reference.trace import choice_from_itf, state_from_itf, trace_text, trace_to_itf
 
 RUNS = settings(max_examples=60, deadline=None)
 

@@ -22,6 +22,8 @@ from hypothesis import strategies as st
 from model_check.counterexample import portable
 from model_check.strategies import runs, scenarios
 from reference.errors import TooLarge
+from reference.formats.itf import trace_text, trace_to_itf
+from reference.io import write_text
 from reference.model import (
     ACCEPT,
     DONE,
@@ -40,7 +42,6 @@ from reference.model import (
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 from reference.simulate import Tick, run
-from reference.trace import trace_text, trace_to_itf, write_text
 
 from .conftest import SCENARIO_DIR
 

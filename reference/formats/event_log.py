@@ -1,10 +1,10 @@
-"""Event logs: what one tick of the model shows an observer, and the JSON Lines format that
-other implementations write (spec/event-log.md).
+"""Event logs: the JSON Lines format that other implementations write (spec/event-log.md).
 
-``observe`` is the observation function: the events of one transition, computed from the
-state before it, the environment's choice, the state after it and the messages sent. It
-reads the transition; it decides nothing. ``read_log`` parses an untrusted log and refuses
-anything spec/event-log.md section 5 does not allow, naming the line.
+A log is a header, the events of each tick (:mod:`reference.observe`) one line each, and an
+end line. :func:`log_lines` and :func:`tick_lines` write one; :class:`LogReader` parses an
+untrusted log a line at a time and refuses anything spec/event-log.md section 5 does not
+allow, naming the line. The JSON Schema of one line is ``event-log.schema.json`` beside this
+file (``spec/event-log.schema.json`` is a symlink to it).
 """
 
 from __future__ import annotations
@@ -12,25 +12,16 @@ from __future__ import annotations
 import io
 import json
 import os
-import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any, BinaryIO, NamedTuple
+from typing import Any, BinaryIO
 
 from reference.errors import Invalid, LogError, quote
+from reference.formats.strict_json import strict_json
 from reference.io import cannot_read, open_input, too_large
-from reference.model import (
-    IDLE,
-    JOINTLY,
-    MESSAGE_KINDS,
-    NONE,
-    Choice,
-    Message,
-    State,
-    help_slot,
-    slot_task,
-)
-from reference.scenario import FAULT, HEAVY, Scenario
+from reference.model import JOINTLY, MESSAGE_KINDS, NONE, Message, help_slot, slot_task
+from reference.observe import Event
+from reference.scenario import REQUEST_TYPES, Scenario
 
 FORMAT = "help-alliance-events"
 VERSION = 1
@@ -41,74 +32,6 @@ MAX_LINE = 65536
 MAX_LOG_BYTES = 256 << 20
 """A log larger than this is refused unread (spec/event-log.md section 5)."""
 MAX_NUMBER = 10**9
-REQUEST_TYPES = {HEAVY: "heavy", FAULT: "fault"}
-
-
-class Event(NamedTuple):
-    """One observed event of one tick, in the model's terms (indices, not ids).
-
-    ``robot``: the robot it happened to (NONE for ``moved``); ``msg``: the message of a
-    ``send`` or ``receive``; ``slot``: the behaviour of ``activate``, ``release`` and
-    ``motivation``; ``box``: the box of ``found`` and ``moved``; ``value``: the motivation,
-    the remaining distance of ``moved``, or a partial fault's new strength (NONE for a crash).
-    """
-
-    kind: str
-    robot: int = NONE
-    msg: Message | None = None
-    slot: int = NONE
-    box: int = NONE
-    value: int = NONE
-
-
-def observe(
-    scenario: Scenario,
-    before: State,
-    choice: Choice,
-    after: State,
-    sent: Iterable[Message],
-    motivation: bool = False,
-) -> list[Event]:
-    """The events of the transition ``before -> after`` under ``choice`` (spec/conformance.md
-    section 1); ``sent`` is what ``step`` reported broadcast. In the order a log shows them:
-    faults, then robot by robot its receptions, search end, release, activation, sends (and,
-    with ``motivation``, its non-zero and active motivations), then the boxes that moved."""
-    events: list[Event] = []
-    for f in choice.faults:
-        fault = scenario.faults[f]
-        r = fault.robot
-        value = NONE if fault.kind == "crash" else after.strength[r]
-        events.append(Event("fault", r, value=value))
-    received: list[list[Event]] = [[] for _ in scenario.robots]
-    for idx in choice.deliver:
-        c = before.channel[idx]
-        received[c.receiver].append(Event("receive", c.receiver, c.msg))
-    sent_by: list[list[Event]] = [[] for _ in scenario.robots]
-    for msg in sent:
-        sent_by[msg.sender].append(Event("send", msg.sender, msg))
-    found = set(choice.found)
-    for i, (old, new) in enumerate(zip(before.robots, after.robots, strict=True)):
-        if not after.alive[i]:
-            continue
-        events.extend(received[i])
-        if i in found:
-            events.append(Event("found", i, box=slot_task(scenario, old.behaviour)[0]))
-        if old.behaviour != new.behaviour:
-            if old.behaviour != IDLE:
-                events.append(Event("release", i, slot=old.behaviour))
-            if new.behaviour != IDLE:
-                events.append(Event("activate", i, slot=new.behaviour))
-        events.extend(sent_by[i])
-        if motivation:
-            events.extend(
-                Event("motivation", i, slot=s, value=v)
-                for s, v in enumerate(new.m)
-                if v or s == new.behaviour
-            )
-    for j, (old_left, new_left) in enumerate(zip(before.remaining, after.remaining, strict=True)):
-        if new_left != old_left:
-            events.append(Event("moved", box=j, value=new_left))
-    return events
 
 
 # --- to JSON ---------------------------------------------------------------------------------
@@ -247,84 +170,6 @@ _FIELDS: dict[str, dict[str, str]] = {
 }
 
 
-def field_path(where: str, key: str) -> str:
-    """The path of field ``key`` below ``where``, as messages give it: ``a.b``, or
-    ``a['b c']`` for a key that is not a plain name."""
-    if re.fullmatch(r"#?[A-Za-z0-9_-]+", key):
-        return f"{where}.{key}" if where else key
-    return f"{where}[{key!r}]"
-
-
-class _Twice(Invalid):
-    def __init__(self, key: str) -> None:
-        super().__init__(f"field {key!r} appears twice")
-        self.key = key
-
-
-class _Marked(dict[str, Any]):
-    """An object that repeats ``twice``: what a second parse makes of it, to find its path."""
-
-    twice: str | None = None
-
-
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise _Twice(key)
-        out[key] = value
-    return out
-
-
-def _marking(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out = _Marked()
-    for key, value in pairs:
-        if key in out and out.twice is None:
-            out.twice = key
-        out[key] = value
-    return out
-
-
-def _twice_at(text: str) -> str | None:
-    """The path of the first object, in document order, that repeats a key; None when the
-    text cannot be parsed past the repeat (it fails further on)."""
-    try:
-        value = json.loads(text, object_pairs_hook=_marking)
-    except (ValueError, RecursionError):
-        return None
-    stack: list[tuple[str, Any]] = [("", value)]
-    while stack:
-        where, value = stack.pop()
-        if isinstance(value, _Marked) and value.twice is not None:
-            return where
-        if isinstance(value, dict):
-            stack.extend(reversed([(field_path(where, k), v) for k, v in value.items()]))
-        elif isinstance(value, list):
-            stack.extend(reversed([(f"{where}[{i}]", v) for i, v in enumerate(value)]))
-    return None
-
-
-def _no_constant(name: str) -> Any:
-    raise Invalid(f"{name} is not a number this format allows")
-
-
-def strict_json(text: str) -> Any:
-    """``text`` as JSON that a log line or a trace may be: :class:`Invalid` for a key twice in
-    one object, NaN or Infinity, or a number too long or nesting too deep to parse (which would
-    otherwise escape as ValueError or RecursionError); ``json.JSONDecodeError`` if not JSON."""
-    try:
-        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
-    except _Twice as twice:
-        # The hook sees an object's pairs, not where the object is: a second parse marks
-        # the objects that repeat a key, and a walk finds the first (a failed read only).
-        where = _twice_at(text)
-        raise Invalid(f"{where}: {twice}" if where else str(twice)) from None
-    except json.JSONDecodeError:
-        raise
-    except (ValueError, RecursionError):
-        raise Invalid("not JSON this format allows (a number too long or too deep)") from None
-
-
 def _number(value: object, name: str, low: int) -> int:
     if not isinstance(value, int) or isinstance(value, bool):
         raise Invalid(f"{name}: expected a whole number, found {quote(value, json=True)}")
@@ -391,7 +236,7 @@ class Reader:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
-            types = {v: k for k, v in REQUEST_TYPES.items()}
+            types = {name: code for code, name in enumerate(REQUEST_TYPES)}
             if obj["type"] not in types:
                 raise Invalid(
                     f"type: expected 'heavy' or 'fault', found {quote(obj['type'], json=True)}"

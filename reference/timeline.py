@@ -1,0 +1,95 @@
+"""The readable timeline ``simulate`` prints, tick by tick (spec/simulation.md section 3): each
+robot's behaviour, phase and the motivations worth showing, then the faults, the copies
+delivered and lost, the broadcasts and the boxes. The oracle's explanations name messages and
+factors in the same words.
+"""
+
+from __future__ import annotations
+
+from reference.model import (
+    JOINTLY,
+    MESSAGE_KINDS,
+    NONE,
+    PHASES,
+    Factors,
+    Message,
+    State,
+    slot_name,
+    slot_task,
+)
+from reference.scenario import REQUEST_TYPES, Scenario
+from reference.simulate import Tick
+
+
+def describe_message(scenario: Scenario, msg: Message) -> str:
+    robot = scenario.robots
+    parts = [robot[msg.sender].name]
+    if msg.box != NONE:
+        parts.append(scenario.boxes[msg.box].name)
+    kind = MESSAGE_KINDS[msg.kind]
+    if kind == "request":
+        parts.append(REQUEST_TYPES[msg.a])
+        parts.append("partner " + (robot[msg.b].name if msg.b != NONE else "none"))
+    elif kind in ("declare", "accept", "prepared") and msg.a != NONE:
+        parts.append("for " + robot[msg.a].name)
+        if msg.b == JOINTLY:
+            parts.append("jointly")
+    elif kind == "start":
+        parts.append("helper " + robot[msg.a].name)
+    return f"{kind}({' '.join(parts)})"
+
+
+def describe_factors(scenario: Scenario, f: Factors) -> str:
+    hr = f" x(1+{f.help_request})" if f.help_request else ""
+    return (
+        f"{slot_name(scenario, f.slot)}={f.motivation}"
+        f" [({f.previous}+{f.impatience}) sf{f.sensory_feedback} sup{f.activity_suppression}"
+        f" rst{f.impatience_reset}{hr} acq{f.acquiescence}]"
+    )
+
+
+def _matters(scenario: Scenario, active: int, f: Factors) -> bool:
+    """A slot worth showing: active, with a motivation that is or was non-zero, or a help slot
+    with sensory feedback (someone asks this robot for help)."""
+    is_help = slot_task(scenario, f.slot)[1] != NONE
+    return bool(f.slot == active or f.previous or f.motivation or (is_help and f.sensory_feedback))
+
+
+def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
+    """The lines printed for one tick: each robot, then messages delivered, lost and sent."""
+    lines = [f"t={tick.tick}"]
+    state = tick.state
+    for i, r in enumerate(state.robots):
+        name = scenario.robots[i].name
+        if not state.alive[i]:
+            lines.append(f"  {name:<6} crashed")
+            continue
+        shown = [
+            describe_factors(scenario, f)
+            for j, f in tick.factors
+            if j == i and _matters(scenario, before.robots[i].behaviour, f)
+        ]
+        partner = f" partner {scenario.robots[r.partner].name}" if r.partner != NONE else ""
+        lines.append(
+            f"  {name:<6} {slot_name(scenario, r.behaviour):<18} {PHASES[r.phase]:<12}"
+            f"{partner} {'; '.join(shown)}".rstrip()
+        )
+    for f in tick.choice.faults:
+        fault = scenario.faults[f]
+        strength = state.strength[fault.robot]  # after every fault of the tick (D31)
+        what = "crash" if fault.kind == "crash" else f"partial fault, strength {strength}"
+        lines.append(f"  fault      {scenario.robots[fault.robot].name}: {what}")
+    for label, indices in (("delivered", tick.choice.deliver), ("lost", tick.choice.lose)):
+        if indices:
+            copies = [before.channel[k] for k in indices]
+            text = ", ".join(
+                f"{describe_message(scenario, c.msg)}->{scenario.robots[c.receiver].name}"
+                for c in copies
+            )
+            lines.append(f"  {label:<10} {text}")
+    if tick.sent:  # every broadcast, in order, even one no live robot receives (D32)
+        text = ", ".join(describe_message(scenario, m) for m in tick.sent)
+        lines.append(f"  {'sent':<10} {text}")
+    boxes = " ".join(f"{b.name}:{state.remaining[j]}" for j, b in enumerate(scenario.boxes))
+    lines.append(f"  {'boxes':<10} {boxes}")
+    return lines
