@@ -34,6 +34,16 @@ HEADER = {
     "complete": ["send"],
 }
 
+REQUEST = {
+    "tick": 1,
+    "kind": "send",
+    "robot": "r0",
+    "message": "request",
+    "box": "b0",
+    "type": "heavy",
+    "partner": None,
+}
+
 
 def text(*lines: object) -> bytes:
     return "".join(json.dumps(x) + "\n" for x in lines).encode()
@@ -176,20 +186,10 @@ def test_the_worked_example_of_the_spec_is_what_simulate_writes(tmp_path: Path) 
             ),
             "a robot never names itself",
         ),
+        (text(HEADER, {**REQUEST, "type": "light"}), "type: expected"),
         (
-            text(
-                HEADER,
-                {
-                    "tick": 1,
-                    "kind": "send",
-                    "robot": "r0",
-                    "message": "request",
-                    "box": "b0",
-                    "type": "light",
-                    "partner": None,
-                },
-            ),
-            "type: expected",
+            text(HEADER, {**REQUEST, "type": ["heavy"]}),
+            """:2: type: expected 'heavy' or 'fault', found ["heavy"]""",
         ),
         (
             text(

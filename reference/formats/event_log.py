@@ -236,12 +236,11 @@ class Reader:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
-            types = {name: code for code, name in enumerate(REQUEST_TYPES)}
-            if obj["type"] not in types:
+            if obj["type"] not in REQUEST_TYPES:
                 raise Invalid(
                     f"type: expected 'heavy' or 'fault', found {quote(obj['type'], json=True)}"
                 )
-            a, b = types[obj["type"]], self.robot_or_none(obj["partner"], "partner")
+            a, b = REQUEST_TYPES.index(obj["type"]), self.robot_or_none(obj["partner"], "partner")
         elif kind in ("accept", "prepared"):
             a = self.robot(obj["requester"], "requester")
         elif kind == "start":
