@@ -38,8 +38,8 @@ PINNED: dict[str, Any] = _data["pinned"]
 
 def state_space(scenario_name: str, mutant: str = "") -> dict[str, int] | None:
     """States, transitions and depth of the whole graph (None past ``MUTANT_STATES``)."""
+    from model_check.bfs.explore import explore
     from model_check.engine import Bounds
-    from model_check.explore import explore
     from reference.scenario_yaml import load_scenario
 
     scenario = load_scenario(str(SCENARIOS / f"{scenario_name}.yaml"))
@@ -82,7 +82,10 @@ def simulate_digests(scenario_name: str, seed: int) -> dict[str, str]:
                     str(log),
                 ]
             )
+        # The timeline names the scenario by its path: the checkout's folder is left out of
+        # the digest, as the temporary files are, so the pins hold in every checkout.
         timeline = shown.getvalue().replace(str(trace), "TRACE").replace(str(log), "LOG")
+        timeline = timeline.replace(str(ROOT), "ROOT")
         return {
             "trace": hashlib.sha256(trace.read_bytes()).hexdigest(),
             "log": hashlib.sha256(log.read_bytes()).hexdigest(),

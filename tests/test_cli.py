@@ -15,10 +15,12 @@ from typing import Any
 
 import pytest
 
-from model_check import cli as cli_module
-from model_check import counterexample
+from model_check import commands, counterexample
 from model_check.cli import main
-from model_check.counterexample import trace_path
+from model_check.commands import UsageError
+from model_check.conformance.oracle import BoundHit, Divergence
+from model_check.counterexample import TraceError, trace_path
+from reference.errors import HelpAllianceError, InputError
 from reference.formats import event_log
 from reference.io import Output
 from reference.scenario_yaml import load_scenario
@@ -425,14 +427,14 @@ def test_a_counterexample_that_cannot_be_written_loses_no_verdict(
 ) -> None:
     """spec/checking.md section 5: a disk that fills while counterexamples are written costs
     those files, not the verdicts: every verdict is printed, then the error, exit 2."""
-    written = cli_module.write_counterexample
+    written = commands.write_counterexample
 
     def full(path: Path, *rest: Any) -> Any:
         if "mission-completes" in path.name:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return written(path, *rest)
 
-    monkeypatch.setattr(cli_module, "write_counterexample", full)
+    monkeypatch.setattr(commands, "write_counterexample", full)
     assert main(["check", TWO, "--mutant", "no-help", "--out", str(tmp_path), "--quiet"]) == 2
     shown = capsys.readouterr()
     (verdict,) = [ln for ln in shown.out.splitlines() if ln.startswith("  mission-completes")]
@@ -455,3 +457,13 @@ def test_a_refused_check_makes_no_folder(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert "a name longer than" in done.stderr
     assert sorted(tmp_path.iterdir()) == [file]
+
+
+def test_bad_input_is_an_input_error_and_nothing_else_is() -> None:
+    """README "Command line": what the user must fix is an InputError (exit 2, one line); a
+    divergence and a bound hit are verdicts, raised on purpose but not input errors."""
+    assert issubclass(UsageError, InputError)
+    assert issubclass(TraceError, InputError)
+    for verdict in (Divergence, BoundHit):
+        assert issubclass(verdict, HelpAllianceError)
+        assert not issubclass(verdict, InputError)
