@@ -30,9 +30,10 @@ from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport, Written
 from model_check.standard import CHECKED, SCENARIOS
 from reference.errors import InputError
-from reference.events import open_log
+from reference.formats.event_log import open_log
 from reference.model import MUTANTS
-from reference.scenario import Scenario, load_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 
 class UsageError(InputError):

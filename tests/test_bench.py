@@ -15,7 +15,8 @@ import pytest
 from model_check.bench import ladder_rungs, run_bench
 from model_check.cli.bench import add_parser
 from model_check.commands import UsageError
-from reference.scenario import Scenario, parse_scenario
+from reference.scenario import Scenario
+from reference.scenario_yaml import parse_scenario
 
 FIELDS = {
     "name",

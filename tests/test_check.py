@@ -32,7 +32,7 @@ from model_check.properties import BY_NAME, CATALOGUE
 from model_check.report import check_exit_code
 from model_check.standard import CHECKED, ROOT, SCENARIOS, TRACES
 from reference.model import MUTANTS
-from reference.scenario import load_scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
 

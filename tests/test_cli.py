@@ -20,10 +20,10 @@ from model_check.cli import main
 from model_check.commands import UsageError
 from model_check.conformance.oracle import BoundHit, Divergence
 from model_check.counterexample import TraceError, trace_path
-from reference import events
 from reference.errors import HelpAllianceError, InputError
-from reference.scenario import load_scenario
-from reference.trace import Output
+from reference.formats import event_log
+from reference.io import Output
+from reference.scenario_yaml import load_scenario
 
 from .conftest import STANDARD, cli
 
@@ -244,7 +244,7 @@ def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
     size = log.stat().st_size
     out = tmp_path / "t.itf.json"
     out.write_text("old")
-    monkeypatch.setattr(events, "MAX_LOG_BYTES", size - 1)
+    monkeypatch.setattr(event_log, "MAX_LOG_BYTES", size - 1)
     capsys.readouterr()
     refused = tmp_path / "refused.jsonl"
     assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 2
@@ -254,7 +254,7 @@ def test_a_log_larger_than_conform_reads_is_refused_and_takes_the_trace_with_it(
     )
     assert sorted(tmp_path.iterdir()) == [log, out]
     assert out.read_text() == "old"
-    monkeypatch.setattr(events, "MAX_LOG_BYTES", size)
+    monkeypatch.setattr(event_log, "MAX_LOG_BYTES", size)
     assert main(["simulate", TWO, "--quiet", "--out", str(out), "--log", str(refused)]) == 0
     assert refused.read_bytes() == log.read_bytes()
 

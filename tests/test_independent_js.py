@@ -12,8 +12,8 @@ import pytest
 
 from model_check.conformance.oracle import conform
 from model_check.engine import Bounds
-from reference.events import parse_log
-from reference.scenario import load_scenario
+from reference.formats.event_log import parse_log
+from reference.scenario_yaml import load_scenario
 
 from .conftest import STANDARD
 

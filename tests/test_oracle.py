@@ -30,19 +30,12 @@ from model_check.conformance.oracle import (
 from model_check.conformance.vectors import FOLDER, manifest, vectors
 from model_check.engine import Bounds
 from model_check.strategies import event_logs, runs, scenarios
-from reference.events import (
-    COMPLETABLE,
-    Event,
-    Line,
-    LogError,
-    dumps,
-    observe,
-    open_log,
-    parse_log,
-    read_log,
-)
+from reference.errors import LogError
+from reference.formats.event_log import COMPLETABLE, Line, dumps, open_log, parse_log, read_log
 from reference.model import Message, State, choices, initial, iter_choices, step
-from reference.scenario import Scenario, load_scenario
+from reference.observe import Event, observe
+from reference.scenario import Scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import LOG_FIELDS, SCENARIO_DIR, cli
 
@@ -646,7 +639,7 @@ def test_mutant_logs_diverge_where_the_mutant_differs() -> None:
 
 
 def _log_text(scenario: Scenario, events: list[tuple[int, list[Event]]], end: int) -> list[str]:
-    from reference.events import log_lines
+    from reference.formats.event_log import log_lines
 
     model = dataclasses.replace(scenario, mutant="")
     return log_lines(model, events, end)

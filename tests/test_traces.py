@@ -31,7 +31,7 @@ from model_check.counterexample import (
 from model_check.standard import ROOT, SCENARIOS, TRACES
 from model_check.strategies import runs, scenarios
 from reference.model import Choice, choices, initial, step
-from reference.scenario import load_scenario
+from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
 

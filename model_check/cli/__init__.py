@@ -21,8 +21,6 @@ from typing import Protocol, TextIO
 from model_check.cli import bench, check, conform, replay, simulate
 from model_check.cli.arguments import Parser
 from reference.errors import InputError
-from reference.events import LogError
-from reference.scenario import ScenarioError
 
 
 class Command(Protocol):
@@ -100,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         code = COMMANDS[args.command].run(args)
         sys.stdout.flush()
         return code
-    except (InputError, ScenarioError, LogError) as e:  # the last two until they are InputErrors
+    except InputError as e:
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # check, conform and bench report Ctrl-C as a bound themselves

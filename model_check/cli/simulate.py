@@ -12,13 +12,16 @@ from model_check.cli.arguments import Parser, natural, positive
 from model_check.commands import UsageError
 from model_check.counterexample import portable
 from model_check.standard import DEFAULT_SCENARIO, ROOT
-from reference import events
-from reference.events import COMPLETABLE, dumps, end_line, header, observe, tick_lines
+from reference.errors import TooLarge
+from reference.formats import event_log
+from reference.formats.event_log import COMPLETABLE, dumps, end_line, header, tick_lines
+from reference.formats.itf import trace_text, trace_to_itf
+from reference.io import Output, size_text
 from reference.model import Choice, State, initial
-from reference.scenario import load_scenario, size_text
+from reference.observe import observe
+from reference.scenario_yaml import load_scenario
 from reference.simulate import run as simulate
-from reference.simulate import timeline
-from reference.trace import Output, TooLarge, trace_text, trace_to_itf
+from reference.timeline import timeline
 
 
 def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
             trace_out = Output(args.out, counterexample.MAX_TRACE_BYTES)
             outputs.append(trace_out)
         if args.log is not None:
-            log_out = Output(args.log, events.MAX_LOG_BYTES)
+            log_out = Output(args.log, event_log.MAX_LOG_BYTES)
             outputs.append(log_out)
             log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
         print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")

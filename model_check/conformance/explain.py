@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from reference.events import Event
 from reference.model import (
     ACCEPT,
     DECLARE,
@@ -32,8 +31,9 @@ from reference.model import (
     slot_task,
     step,
 )
+from reference.observe import Event
 from reference.scenario import Scenario
-from reference.simulate import describe_factors, describe_message
+from reference.timeline import describe_factors, describe_message
 
 if TYPE_CHECKING:
     from model_check.conformance.oracle import Divergence, Node, _Candidate, _Failure

@@ -4,7 +4,7 @@ The oracle is a constrained exploration, the product of the model with the log, 
 validation does it: tick by tick it keeps every model state that agrees with everything
 logged so far (the *frontier*), steps each through every environment choice with
 ``reference.model.step``, and keeps the successors whose observed events
-(``reference.events.observe``) agree with the log's lines of that tick. A log that shows every
+(``reference.observe.observe``) agree with the log's lines of that tick. A log that shows every
 choice keeps the frontier at one state or a few (a linear replay); a partial log makes it
 search. It knows no rule of the model; its explanations read the factors ``step`` records.
 
@@ -31,18 +31,8 @@ from model_check.conformance.explain import (
 )
 from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds, rss_mib
-from reference.errors import HelpAllianceError
-from reference.events import (
-    COMPLETABLE,
-    Event,
-    Invalid,
-    Line,
-    Log,
-    LogError,
-    LogReader,
-    Reader,
-    observe,
-)
+from reference.errors import HelpAllianceError, Invalid, LogError
+from reference.formats.event_log import COMPLETABLE, Line, Log, LogReader, Reader
 from reference.model import (
     Choice,
     Copy,
@@ -55,6 +45,7 @@ from reference.model import (
     options,
     step,
 )
+from reference.observe import Event, observe
 from reference.scenario import Scenario
 
 CHECK_EVERY = 256

@@ -9,16 +9,12 @@ reading back.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import tempfile
 from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
-from reference.events import Invalid, field_path
+from reference.errors import Invalid, quote
+from reference.formats.strict_json import field_path
 from reference.model import (
     MESSAGE_KINDS,
     PHASES,
@@ -30,7 +26,7 @@ from reference.model import (
     initial,
     slot_name,
 )
-from reference.scenario import Scenario, describe
+from reference.scenario import Scenario
 
 FORMAT = "ITF"
 FORMAT_DESCRIPTION = "https://apalache-mc.org/docs/adr/015adr-trace.html"
@@ -41,7 +37,6 @@ _LABELS = ("doing", "phase_name")
 """Robot fields derived for a reader: allowed in a trace, never read back."""
 _RECORD_FIELDS = ("alive", "strength", *_ROBOT_FIELDS)
 _COPY_FIELDS = ("receiver", "kind", "sender", "box", "a", "b", "age")
-_INTEGER = {"type": "integer"}
 
 
 def state_to_itf(scenario: Scenario, state: State, tick: int) -> dict[str, Any]:
@@ -94,7 +89,7 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         at = f"{where}.robots.{name}"
         robot = expect_record(records[name], at, _RECORD_FIELDS, "a robot record", _LABELS)
         if not isinstance(robot["alive"], bool):
-            raise Invalid(f"{at}.alive: expected true or false, found {describe(robot['alive'])}")
+            raise Invalid(f"{at}.alive: expected true or false, found {quote(robot['alive'])}")
         alive.append(int(robot["alive"]))
         strength.append(_integer(robot["strength"], f"{at}.strength"))
         fields: dict[str, Any] = {}
@@ -114,9 +109,7 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
         box = expect_record(records[name], at, ("remaining",), "a box record")
         remaining.append(_integer(box["remaining"], f"{at}.remaining"))
     if not isinstance(rec["channel"], list):
-        raise Invalid(
-            f"{where}.channel: expected a list of copies, found {describe(rec['channel'])}"
-        )
+        raise Invalid(f"{where}.channel: expected a list of copies, found {quote(rec['channel'])}")
     return State(
         robots=tuple(robots),
         remaining=tuple(remaining),
@@ -134,7 +127,7 @@ def _copy(value: object, where: str) -> Copy:
     kind = rec["kind"]
     if not isinstance(kind, str) or kind not in MESSAGE_KINDS:
         kinds = ", ".join(MESSAGE_KINDS)
-        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {describe(kind)}")
+        raise Invalid(f"{where}.kind: expected a message kind ({kinds}), found {quote(kind)}")
     n = {name: _integer(rec[name], f"{where}.{name}") for name in _COPY_FIELDS if name != "kind"}
     msg = Message(MESSAGE_KINDS.index(kind), n["sender"], n["box"], n["a"], n["b"])
     return Copy(n["receiver"], msg, n["age"])
@@ -157,7 +150,7 @@ def expect_record(
     """``value`` as a mapping with every one of ``fields``, and nothing else but ``extra``; a
     field of neither is refused, not skipped, so a misspelt field is never read as missing."""
     if not isinstance(value, dict):
-        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
+        raise Invalid(f"{where}: expected {what}, found {quote(value)}")
     for key in value:
         if key not in fields and key not in extra:
             known = ", ".join(fields)
@@ -181,13 +174,13 @@ def _integer(value: object, where: str) -> int:
     # Plain JSON integers only (section 3): int(x) would read 2.7 as 2, "2" as 2, true as 1.
     if isinstance(value, int) and not isinstance(value, bool):
         return value
-    raise Invalid(f"{where}: expected an integer, found {describe(value, _INTEGER)}")
+    raise Invalid(f"{where}: expected an integer, found {quote(value, 'integer')}")
 
 
 def _integers(value: object, where: str, length: int | None = None) -> tuple[int, ...]:
     if not isinstance(value, list) or (length is not None and len(value) != length):
         what = "a list of integers" if length is None else f"a list of {length} integers"
-        raise Invalid(f"{where}: expected {what}, found {describe(value)}")
+        raise Invalid(f"{where}: expected {what}, found {quote(value)}")
     return tuple(_integer(x, f"{where}[{i}]") for i, x in enumerate(value))
 
 
@@ -239,110 +232,3 @@ def trace_text(trace: dict[str, Any]) -> Iterator[str]:
     for k, state in enumerate(trace["states"]):
         yield (between if k else head) + json.dumps(state, indent=1).replace("\n", indent)
     yield tail + "\n"
-
-
-class TooLarge(ValueError):
-    """Text longer than the limit it was written under (:class:`Output`)."""
-
-    def __init__(self, target: Path, limit: int) -> None:
-        super().__init__(f"{target}: expected at most {limit} bytes, found more")
-        self.target = target
-        self.limit = limit
-
-
-class Output:
-    """A file written piece by piece and put in place whole, or not at all.
-
-    Opening tries the target at once, before any work. The text goes into a temporary file
-    beside the file the target names (through any symbolic links), renamed onto it by
-    :meth:`place`, so a reader never sees half a file and a run that fails (an error,
-    Ctrl-C, SIGTERM, :class:`TooLarge`) leaves none and the old file as it was, its mode
-    kept; a link stays a link. A target that is not a regular file (``/dev/null``, a pipe)
-    is written through, never replaced. Text of more than ``limit`` bytes raises
-    :class:`TooLarge` before the piece that passes it is written. An error of the file names
-    the target, not the temporary file. As a context manager it places the file when the
-    block ends without an error and discards it otherwise."""
-
-    def __init__(self, path: str | os.PathLike[str], limit: int | None = None) -> None:
-        self.target = Path(path)
-        self.limit = limit
-        self.size = 0
-        self._tmp: str | None = None
-        self._real = Path(os.path.realpath(self.target))
-        with _naming(self.target):
-            if self._real.exists() and not self._real.is_file():
-                fd = os.open(self.target, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
-            else:
-                # A short name of its own: the target's name may be as long as names can be.
-                fd, self._tmp = tempfile.mkstemp(dir=self._real.parent, prefix=".help-alliance-")
-        try:
-            self._file = os.fdopen(fd, "wb")
-        except BaseException:
-            self.discard()
-            raise
-
-    def write(self, text: str) -> None:
-        data = text.encode("utf-8")
-        self.size += len(data)
-        if self.limit is not None and self.size > self.limit:
-            raise TooLarge(self.target, self.limit)
-        with _naming(self.target):
-            self._file.write(data)
-
-    def finish(self) -> None:
-        """Flush and close: every error of writing shows here, before anything is placed."""
-        with _naming(self.target):
-            self._file.close()
-
-    def place(self) -> None:
-        """Rename the finished text onto the target (nothing to do for one written through)."""
-        if self._tmp is None:
-            return
-        with _naming(self.target):
-            if self._real.is_file():
-                mode = os.stat(self._real).st_mode & 0o7777  # a private file stays private
-            else:
-                umask = os.umask(0)
-                os.umask(umask)
-                mode = 0o666 & ~umask  # as open() would have made it, not mkstemp's 0600
-            os.chmod(self._tmp, mode)
-            os.replace(self._tmp, self._real)
-        self._tmp = None
-
-    def discard(self) -> None:
-        if hasattr(self, "_file"):
-            with contextlib.suppress(OSError):  # the error that brought us here says more
-                self._file.close()
-        if self._tmp is not None:
-            Path(self._tmp).unlink(missing_ok=True)
-            self._tmp = None
-
-    def __enter__(self) -> Output:
-        return self
-
-    def __exit__(self, kind: type[BaseException] | None, *_: object) -> None:
-        try:
-            if kind is None:
-                self.finish()
-                self.place()
-        finally:
-            self.discard()
-
-
-def write_text(
-    path: str | os.PathLike[str], text: str | Iterable[str], limit: int | None = None
-) -> None:
-    """Write ``text``, a string or its pieces as they are made, as :class:`Output` does. An
-    error of making the pieces passes as it is, and leaves no file."""
-    with Output(path, limit) as out:
-        for piece in [text] if isinstance(text, str) else text:
-            out.write(piece)
-
-
-@contextmanager
-def _naming(target: Path) -> Iterator[None]:
-    """An error of the file as one of ``target``: the temporary file is not the user's."""
-    try:
-        yield
-    except OSError as e:
-        raise OSError(e.errno, e.strerror, str(target)) from None

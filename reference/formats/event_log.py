@@ -1,10 +1,10 @@
-"""Event logs: what one tick of the model shows an observer, and the JSON Lines format that
-other implementations write (spec/event-log.md).
+"""Event logs: the JSON Lines format that other implementations write (spec/event-log.md).
 
-``observe`` is the observation function: the events of one transition, computed from the
-state before it, the environment's choice, the state after it and the messages sent. It
-reads the transition; it decides nothing. ``read_log`` parses an untrusted log and refuses
-anything spec/event-log.md section 5 does not allow, naming the line.
+A log is a header, the events of each tick (:mod:`reference.observe`) one line each, and an
+end line. :func:`log_lines` and :func:`tick_lines` write one; :class:`LogReader` parses an
+untrusted log a line at a time and refuses anything spec/event-log.md section 5 does not
+allow, naming the line. The JSON Schema of one line is ``event-log.schema.json`` beside this
+file (``spec/event-log.schema.json`` is a symlink to it).
 """
 
 from __future__ import annotations
@@ -12,23 +12,16 @@ from __future__ import annotations
 import io
 import json
 import os
-import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any, BinaryIO, NamedTuple
+from typing import Any, BinaryIO
 
-from reference.model import (
-    IDLE,
-    JOINTLY,
-    MESSAGE_KINDS,
-    NONE,
-    Choice,
-    Message,
-    State,
-    help_slot,
-    slot_task,
-)
-from reference.scenario import FAULT, HEAVY, Scenario, cannot_read, open_input, too_large
+from reference.errors import Invalid, LogError, quote
+from reference.formats.strict_json import strict_json
+from reference.io import cannot_read, open_input, too_large
+from reference.model import JOINTLY, MESSAGE_KINDS, NONE, Message, help_slot, slot_task
+from reference.observe import Event
+from reference.scenario import REQUEST_TYPES, Scenario
 
 FORMAT = "help-alliance-events"
 VERSION = 1
@@ -39,74 +32,6 @@ MAX_LINE = 65536
 MAX_LOG_BYTES = 256 << 20
 """A log larger than this is refused unread (spec/event-log.md section 5)."""
 MAX_NUMBER = 10**9
-REQUEST_TYPES = {HEAVY: "heavy", FAULT: "fault"}
-
-
-class Event(NamedTuple):
-    """One observed event of one tick, in the model's terms (indices, not ids).
-
-    ``robot``: the robot it happened to (NONE for ``moved``); ``msg``: the message of a
-    ``send`` or ``receive``; ``slot``: the behaviour of ``activate``, ``release`` and
-    ``motivation``; ``box``: the box of ``found`` and ``moved``; ``value``: the motivation,
-    the remaining distance of ``moved``, or a partial fault's new strength (NONE for a crash).
-    """
-
-    kind: str
-    robot: int = NONE
-    msg: Message | None = None
-    slot: int = NONE
-    box: int = NONE
-    value: int = NONE
-
-
-def observe(
-    scenario: Scenario,
-    before: State,
-    choice: Choice,
-    after: State,
-    sent: Iterable[Message],
-    motivation: bool = False,
-) -> list[Event]:
-    """The events of the transition ``before -> after`` under ``choice`` (spec/conformance.md
-    section 1); ``sent`` is what ``step`` reported broadcast. In the order a log shows them:
-    faults, then robot by robot its receptions, search end, release, activation, sends (and,
-    with ``motivation``, its non-zero and active motivations), then the boxes that moved."""
-    events: list[Event] = []
-    for f in choice.faults:
-        fault = scenario.faults[f]
-        r = fault.robot
-        value = NONE if fault.kind == "crash" else after.strength[r]
-        events.append(Event("fault", r, value=value))
-    received: list[list[Event]] = [[] for _ in scenario.robots]
-    for idx in choice.deliver:
-        c = before.channel[idx]
-        received[c.receiver].append(Event("receive", c.receiver, c.msg))
-    sent_by: list[list[Event]] = [[] for _ in scenario.robots]
-    for msg in sent:
-        sent_by[msg.sender].append(Event("send", msg.sender, msg))
-    found = set(choice.found)
-    for i, (old, new) in enumerate(zip(before.robots, after.robots, strict=True)):
-        if not after.alive[i]:
-            continue
-        events.extend(received[i])
-        if i in found:
-            events.append(Event("found", i, box=slot_task(scenario, old.behaviour)[0]))
-        if old.behaviour != new.behaviour:
-            if old.behaviour != IDLE:
-                events.append(Event("release", i, slot=old.behaviour))
-            if new.behaviour != IDLE:
-                events.append(Event("activate", i, slot=new.behaviour))
-        events.extend(sent_by[i])
-        if motivation:
-            events.extend(
-                Event("motivation", i, slot=s, value=v)
-                for s, v in enumerate(new.m)
-                if v or s == new.behaviour
-            )
-    for j, (old_left, new_left) in enumerate(zip(before.remaining, after.remaining, strict=True)):
-        if new_left != old_left:
-            events.append(Event("moved", box=j, value=new_left))
-    return events
 
 
 # --- to JSON ---------------------------------------------------------------------------------
@@ -187,10 +112,6 @@ def dumps(line: dict[str, Any]) -> str:
 
 
 # --- reading (spec/event-log.md section 5) ----------------------------------------------------
-class LogError(ValueError):
-    """An event log that cannot be judged, with where and why (exit 2)."""
-
-
 @dataclass(frozen=True)
 class Line:
     """One event of a log: its line number, its tick, the event in the model's terms."""
@@ -249,97 +170,9 @@ _FIELDS: dict[str, dict[str, str]] = {
 }
 
 
-class Invalid(Exception):
-    """A problem in one line of a log or one value of a trace; the caller adds the file."""
-
-
-def field_path(where: str, key: str) -> str:
-    """The path of field ``key`` below ``where``, as messages give it: ``a.b``, or
-    ``a['b c']`` for a key that is not a plain name."""
-    if re.fullmatch(r"#?[A-Za-z0-9_-]+", key):
-        return f"{where}.{key}" if where else key
-    return f"{where}[{key!r}]"
-
-
-class _Twice(Invalid):
-    def __init__(self, key: str) -> None:
-        super().__init__(f"field {key!r} appears twice")
-        self.key = key
-
-
-class _Marked(dict[str, Any]):
-    """An object that repeats ``twice``: what a second parse makes of it, to find its path."""
-
-    twice: str | None = None
-
-
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise _Twice(key)
-        out[key] = value
-    return out
-
-
-def _marking(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out = _Marked()
-    for key, value in pairs:
-        if key in out and out.twice is None:
-            out.twice = key
-        out[key] = value
-    return out
-
-
-def _twice_at(text: str) -> str | None:
-    """The path of the first object, in document order, that repeats a key; None when the
-    text cannot be parsed past the repeat (it fails further on)."""
-    try:
-        value = json.loads(text, object_pairs_hook=_marking)
-    except (ValueError, RecursionError):
-        return None
-    stack: list[tuple[str, Any]] = [("", value)]
-    while stack:
-        where, value = stack.pop()
-        if isinstance(value, _Marked) and value.twice is not None:
-            return where
-        if isinstance(value, dict):
-            stack.extend(reversed([(field_path(where, k), v) for k, v in value.items()]))
-        elif isinstance(value, list):
-            stack.extend(reversed([(f"{where}[{i}]", v) for i, v in enumerate(value)]))
-    return None
-
-
-def _no_constant(name: str) -> Any:
-    raise Invalid(f"{name} is not a number this format allows")
-
-
-def strict_json(text: str) -> Any:
-    """``text`` as JSON that a log line or a trace may be: :class:`Invalid` for a key twice in
-    one object, NaN or Infinity, or a number too long or nesting too deep to parse (which would
-    otherwise escape as ValueError or RecursionError); ``json.JSONDecodeError`` if not JSON."""
-    try:
-        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
-    except _Twice as twice:
-        # The hook sees an object's pairs, not where the object is: a second parse marks
-        # the objects that repeat a key, and a walk finds the first (a failed read only).
-        where = _twice_at(text)
-        raise Invalid(f"{where}: {twice}" if where else str(twice)) from None
-    except json.JSONDecodeError:
-        raise
-    except (ValueError, RecursionError):
-        raise Invalid("not JSON this format allows (a number too long or too deep)") from None
-
-
-def show(value: object) -> str:
-    """A value as a message quotes it: as JSON, cut to 40 characters."""
-    text = json.dumps(value) if not isinstance(value, str) else repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
 def _number(value: object, name: str, low: int) -> int:
     if not isinstance(value, int) or isinstance(value, bool):
-        raise Invalid(f"{name}: expected a whole number, found {show(value)}")
+        raise Invalid(f"{name}: expected a whole number, found {quote(value, json=True)}")
     if not low <= value <= MAX_NUMBER:
         raise Invalid(f"{name}: expected a whole number in {low}..{MAX_NUMBER}, found {value}")
     return value
@@ -355,7 +188,8 @@ class Reader:
         if not isinstance(value, str) or value not in self.robots:
             known = ", ".join(self.robots)
             raise Invalid(
-                f"{name}: expected a robot of the scenario ({known}), found {show(value)}"
+                f"{name}: expected a robot of the scenario ({known}),"
+                f" found {quote(value, json=True)}"
             )
         return self.robots[value]
 
@@ -365,7 +199,9 @@ class Reader:
     def box(self, value: object, name: str) -> int:
         if not isinstance(value, str) or value not in self.boxes:
             known = ", ".join(self.boxes)
-            raise Invalid(f"{name}: expected a box of the scenario ({known}), found {show(value)}")
+            raise Invalid(
+                f"{name}: expected a box of the scenario ({known}), found {quote(value, json=True)}"
+            )
         return self.boxes[value]
 
     def fields(self, obj: dict[str, Any], table: dict[str, str], what: str) -> None:
@@ -380,7 +216,9 @@ class Reader:
     def message(self, obj: dict[str, Any], sender: int, what: str) -> Message:
         kind = obj["message"]
         if not isinstance(kind, str) or kind not in _MESSAGE:
-            raise Invalid(f"message: expected one of {', '.join(_MESSAGE)}, found {show(kind)}")
+            raise Invalid(
+                f"message: expected one of {', '.join(_MESSAGE)}, found {quote(kind, json=True)}"
+            )
         base = _FIELDS[obj["kind"]]
         self.fields(obj, {**base, **_MESSAGE[kind]}, f"{what} of {kind}")
         code = MESSAGE_KINDS.index(kind)
@@ -391,15 +229,18 @@ class Reader:
         if kind == "declare":
             a = self.robot_or_none(obj["requester"], "requester")
             if not isinstance(obj["jointly"], bool):
-                raise Invalid(f"jointly: expected true or false, found {show(obj['jointly'])}")
+                raise Invalid(
+                    f"jointly: expected true or false, found {quote(obj['jointly'], json=True)}"
+                )
             if obj["jointly"] and a == NONE:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
-            types = {v: k for k, v in REQUEST_TYPES.items()}
-            if obj["type"] not in types:
-                raise Invalid(f"type: expected 'heavy' or 'fault', found {show(obj['type'])}")
-            a, b = types[obj["type"]], self.robot_or_none(obj["partner"], "partner")
+            if obj["type"] not in REQUEST_TYPES:
+                raise Invalid(
+                    f"type: expected 'heavy' or 'fault', found {quote(obj['type'], json=True)}"
+                )
+            a, b = REQUEST_TYPES.index(obj["type"]), self.robot_or_none(obj["partner"], "partner")
         elif kind in ("accept", "prepared"):
             a = self.robot(obj["requester"], "requester")
         elif kind == "start":
@@ -413,7 +254,7 @@ class Reader:
     def behaviour(self, obj: dict[str, Any], robot: int) -> int:
         task = obj["task"]
         if task not in ("push", "help"):
-            raise Invalid(f"task: expected 'push' or 'help', found {show(task)}")
+            raise Invalid(f"task: expected 'push' or 'help', found {quote(task, json=True)}")
         box = self.box(obj["box"], "box")
         if task == "push":
             if "requester" in obj:
@@ -459,7 +300,9 @@ class Reader:
                     raise Invalid("strength: a crash has no strength")
                 return tick, Event(kind, robot)
             if obj["fault"] != "partial":
-                raise Invalid(f"fault: expected 'crash' or 'partial', found {show(obj['fault'])}")
+                raise Invalid(
+                    f"fault: expected 'crash' or 'partial', found {quote(obj['fault'], json=True)}"
+                )
             if "strength" not in obj:
                 raise Invalid("fault: field 'strength' is missing (a partial fault names it)")
             return tick, Event(kind, robot, value=_number(obj["strength"], "strength", 0))
@@ -469,34 +312,40 @@ class Reader:
     def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
-            raise Invalid(f"format: expected {FORMAT!r}, found {show(obj['format'])}")
+            raise Invalid(f"format: expected {FORMAT!r}, found {quote(obj['format'], json=True)}")
         if _number(obj["version"], "version", 0) != VERSION:
-            raise Invalid(f"version: expected {VERSION}, found {show(obj['version'])}")
+            raise Invalid(f"version: expected {VERSION}, found {quote(obj['version'], json=True)}")
         if obj["scenario"] != self.scenario.name:
             raise Invalid(
-                f"scenario: the log is of {show(obj['scenario'])}, "
+                f"scenario: the log is of {quote(obj['scenario'], json=True)}, "
                 f"but the scenario given is {self.scenario.name!r}"
             )
         if "source" in obj and not isinstance(obj["source"], str):
-            raise Invalid(f"source: expected text, found {show(obj['source'])}")
+            raise Invalid(f"source: expected text, found {quote(obj['source'], json=True)}")
         complete = obj["complete"]
         if not isinstance(complete, list):
-            raise Invalid(f"complete: expected a list of event kinds, found {show(complete)}")
+            raise Invalid(
+                f"complete: expected a list of event kinds, found {quote(complete, json=True)}"
+            )
         for kind in complete:
             if kind == "motivation":
                 raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
             if kind not in COMPLETABLE:
                 choices = ", ".join(COMPLETABLE)
-                raise Invalid(f"complete: expected kinds among {choices}, found {show(kind)}")
+                raise Invalid(
+                    f"complete: expected kinds among {choices}, found {quote(kind, json=True)}"
+                )
         if len(set(complete)) != len(complete):
             raise Invalid("complete: a kind is listed twice")
         gaps = obj.get("gaps", [])
         if not isinstance(gaps, list):
-            raise Invalid(f"gaps: expected a list of [first, last] ticks, found {show(gaps)}")
+            raise Invalid(
+                f"gaps: expected a list of [first, last] ticks, found {quote(gaps, json=True)}"
+            )
         ranges: list[tuple[int, int]] = []
         for g in gaps:
             if not isinstance(g, list) or len(g) != 2:
-                raise Invalid(f"gaps: expected [first, last] ticks, found {show(g)}")
+                raise Invalid(f"gaps: expected [first, last] ticks, found {quote(g, json=True)}")
             a, b = _number(g[0], "gaps", 1), _number(g[1], "gaps", 1)
             if a > b:
                 raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
@@ -641,7 +490,7 @@ def _object(raw: bytes, length: int) -> dict[str, Any]:
         raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
     if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
         kinds = ", ".join(_FIELDS)
-        raise Invalid(f"kind: expected one of {kinds}, found {show(obj.get('kind'))}")
+        raise Invalid(f"kind: expected one of {kinds}, found {quote(obj.get('kind'), json=True)}")
     return obj
 
 
