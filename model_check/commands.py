@@ -28,7 +28,7 @@ from model_check.counterexample import (
 from model_check.engine import Bounds, Engine, Progress, Status, Verdict, default_memory_mib
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport, Written
-from model_check.standard import CHECKED, SCENARIOS
+from model_check.standard import SCENARIOS, checked
 from reference.errors import InputError
 from reference.formats.event_log import open_log
 from reference.model import MUTANTS
@@ -96,12 +96,12 @@ def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Pr
 
 def check_files(files: Sequence[str]) -> list[str]:
     """The scenario files to check: those given, or the standard set."""
-    return list(files) or [str(SCENARIOS / f"{name}.yaml") for name in CHECKED]
+    return list(files) or [str(SCENARIOS / f"{name}.yaml") for name in checked()]
 
 
 def left_out() -> list[str]:
     """The standard scenarios the standard set leaves out (millions of states)."""
-    return sorted(p.stem for p in SCENARIOS.glob("*.yaml") if p.stem not in CHECKED)
+    return sorted(p.stem for p in SCENARIOS.glob("*.yaml") if p.stem not in checked())
 
 
 def load_scenarios(files: Sequence[str], mutant: str | None) -> list[tuple[str, Scenario]]:

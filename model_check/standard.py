@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import io
 import json
@@ -19,6 +20,8 @@ import sys
 import tempfile
 from pathlib import Path
 from typing import Any
+
+from reference.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 """The repository: scenario files under it are named relative to it in traces."""
@@ -28,12 +31,31 @@ DEFAULT_SCENARIO = SCENARIOS / "three-robots-one-heavy.yaml"
 DATA = SCENARIOS / "standard.json"
 SEEDS = (1, 2, 3)
 
-_data: dict[str, Any] = json.loads(DATA.read_text(encoding="utf-8"))
-CHECKED: tuple[str, ...] = tuple(_data["checked"])
-"""The standard scenarios ``check`` explores by default: every one whose state space this
-explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios have
-millions of states (per-receiver delays multiply); name them to check them under bounds."""
-PINNED: dict[str, Any] = _data["pinned"]
+
+@functools.cache
+def _data() -> dict[str, Any]:
+    # Read when asked for, not at import: an install outside the repository has no spec/,
+    # and only ``check`` without scenarios and the tests need the set.
+    try:
+        data: dict[str, Any] = json.loads(DATA.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise InputError(
+            f"{DATA}: cannot read the standard set ({e.strerror}): expected the repository's"
+            " spec/ beside the installed package; name the scenarios to check"
+        ) from None
+    return data
+
+
+def checked() -> tuple[str, ...]:
+    """The standard scenarios ``check`` explores by default: every one whose state space this
+    explorer covers exhaustively in seconds. The three- and four-robot ``-lossy`` scenarios
+    have millions of states (per-receiver delays multiply); name them to check them under
+    bounds."""
+    return tuple(_data()["checked"])
+
+
+def pinned() -> dict[str, Any]:
+    return dict(_data()["pinned"])
 
 
 def state_space(scenario_name: str, mutant: str = "") -> dict[str, int] | None:
@@ -102,7 +124,7 @@ def pins() -> dict[str, Any]:
         spaces = {m: state_space(name, m) for m in MUTANTS}
         mutants[name] = {m: space for m, space in spaces.items() if space is not None}
     return {
-        "state_spaces": {name: state_space(name) for name in CHECKED},
+        "state_spaces": {name: state_space(name) for name in checked()},
         "mutant_state_spaces": mutants,
         "simulate_sha256": {
             p.stem: {str(seed): simulate_digests(p.stem, seed) for seed in SEEDS}
@@ -115,7 +137,7 @@ def main(argv: list[str]) -> int:
     if argv != ["--pin"]:
         print("usage: python -m model_check.standard --pin", file=sys.stderr)
         return 2
-    data = {"checked": list(CHECKED), "pinned": pins()}
+    data = {"checked": list(checked()), "pinned": pins()}
     DATA.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
     print(f"{DATA}: pinned")
     return 0

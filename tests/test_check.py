@@ -30,12 +30,13 @@ from model_check.counterexample import (
 from model_check.engine import Bounds
 from model_check.properties import BY_NAME, CATALOGUE
 from model_check.report import check_exit_code
-from model_check.standard import CHECKED, ROOT, SCENARIOS, TRACES
+from model_check.standard import ROOT, SCENARIOS, TRACES, checked
 from reference.model import MUTANTS
 from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
 
+CHECKED = checked()
 MATRIX_BOUNDS = Bounds(max_states=20000)
 BOUNDED = {
     ("three-robots-one-heavy", "late-delivery"),

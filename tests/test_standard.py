@@ -7,18 +7,25 @@ again with ``python -m model_check.standard --pin``; a refactor never moves them
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
+from model_check import standard
+from model_check.cli import main
 from model_check.standard import (
-    CHECKED,
     MUTANT_SCENARIOS,
-    PINNED,
     SCENARIOS,
     SEEDS,
+    checked,
+    pinned,
     simulate_digests,
     state_space,
 )
 from reference.model import MUTANTS
+
+CHECKED = checked()
+PINNED = pinned()
 
 
 def test_every_checked_scenario_is_pinned_and_exists() -> None:
@@ -50,3 +57,20 @@ def test_simulate_writes_and_prints_what_it_did(name: str) -> None:
 
 def test_every_standard_scenario_has_simulate_pins() -> None:
     assert sorted(PINNED["simulate_sha256"]) == sorted(p.stem for p in SCENARIOS.glob("*.yaml"))
+
+
+def test_without_the_repository_check_names_the_missing_set(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An install outside the repository has no spec/: ``check`` without scenarios says so
+    in one line and exits 2; nothing reads the set before it is needed."""
+    monkeypatch.setattr(standard, "DATA", tmp_path / "standard.json")
+    standard._data.cache_clear()
+    try:
+        assert main(["check", "--out", str(tmp_path)]) == 2
+    finally:
+        standard._data.cache_clear()
+    err = capsys.readouterr().err.strip()
+    assert "cannot read the standard set" in err
+    assert "name the scenarios to check" in err
+    assert len(err.splitlines()) == 1
