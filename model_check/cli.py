@@ -25,7 +25,7 @@ from typing import NoReturn, TextIO
 
 from model_check import bench, counterexample
 from model_check.arguments import natural, positive, seconds
-from model_check.check import HOLDS, UNKNOWN, VIOLATED, PythonEngine
+from model_check.check import HOLDS, UNKNOWN, VIOLATED
 from model_check.counterexample import (
     TraceError,
     confirm,
@@ -40,7 +40,9 @@ from model_check.engine import Bounds, Findings, Stats, Verdict
 from model_check.explore import default_memory_mib
 from model_check.oracle import conform, conform_trace
 from model_check.properties import BY_NAME, CATALOGUE, Property
+from model_check.spin import cli as spin_cli
 from reference import events
+from reference.errors import HelpAllianceError
 from reference.events import (
     COMPLETABLE,
     LogError,
@@ -128,6 +130,7 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+    spin_cli.add_engine_argument(chk)
     rep_ = sub.add_parser(
         "replay",
         help="run a trace back through the model and confirm each step",
@@ -150,6 +153,7 @@ def _parser() -> argparse.ArgumentParser:
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
     _add_bounds(con, "model steps to try")
     bench.add_parser(sub)
+    spin_cli.add_promela_parser(sub)
     return parser
 
 
@@ -319,6 +323,7 @@ def _check(args: argparse.Namespace) -> int:
                     f"--out {out}: expected a regular file or nothing at {target}, where a"
                     f" counterexample of {p.name} would go, found {found}"
                 )
+    engine = spin_cli.engine_for(args)
     _writable_folder(out, "--out")
     memory = args.max_memory or default_memory_mib()
     bounds = Bounds(args.max_states, args.max_depth, args.max_seconds, memory)
@@ -326,7 +331,7 @@ def _check(args: argparse.Namespace) -> int:
     rows: list[dict[str, object]] = []
     statuses: list[str] = []
     for file, scenario in zip(files, scenarios, strict=True):
-        findings = PythonEngine().run(scenario, props, bounds, watch)
+        findings = engine.run(scenario, props, bounds, watch)
         # Files first: a standard output that fails (a full disk) loses no counterexample.
         recorded = [_record(file, scenario, findings, v, out) for v in findings.verdicts]
         st = findings.stats
@@ -533,6 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         "replay": _replay,
         "bench": bench.run_bench,
         "conform": _conform,
+        "promela": spin_cli.run_promela,
     }
     stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
     # SIGTERM (what timeout sends) and SIGHUP end the run as an exception, so every file
@@ -542,7 +548,7 @@ def main(argv: list[str] | None = None) -> int:
         code = commands[args.command](args)
         sys.stdout.flush()
         return code
-    except (ScenarioError, UsageError, TraceError, LogError) as e:
+    except (ScenarioError, UsageError, TraceError, LogError, HelpAllianceError) as e:
         print(f"help-alliance: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # check, conform and bench report Ctrl-C as a bound themselves

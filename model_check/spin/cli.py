@@ -1,0 +1,84 @@
+"""The command line's SPIN parts: ``promela`` and ``check --engine`` (README, "SPIN").
+
+model_check.cli calls these; they hold what the two commands need of SPIN, so that the CLI
+itself only names them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+from model_check.check import PythonEngine
+from model_check.engine import Engine
+from model_check.spin.engine import SpinBoundError, SpinEngine
+from model_check.spin.generate import UNSUPPORTED_MUTANTS, TwinError, render
+from model_check.spin.run import tools
+from reference.model import MUTANTS
+from reference.scenario import load_scenario
+
+ENGINES = ("python", "spin")
+
+
+def add_engine_argument(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="python",
+        help="python: the reference explorer (default); spin: the Promela twin, searched by"
+        " SPIN (needs spin and a C compiler)",
+    )
+
+
+def engine_for(args: argparse.Namespace) -> Engine:
+    """The engine ``check --engine`` names; for spin, refused at once (exit 2) when SPIN or a
+    compiler is missing, or for a bound pan does not have, rather than after other runs."""
+    if args.engine == "python":
+        return PythonEngine()
+    tools()
+    if args.max_states is not None:
+        raise SpinBoundError(
+            "--max-states: pan has no bound on states; with --engine spin bound the search"
+            " with --max-memory, --max-seconds or --max-depth"
+        )
+    if args.mutant in UNSUPPORTED_MUTANTS:
+        raise TwinError(
+            f"--mutant {args.mutant}: the Promela twin does not render it:"
+            f" {UNSUPPORTED_MUTANTS[args.mutant]} (use --engine python)"
+        )
+    return SpinEngine()
+
+
+def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    pml = sub.add_parser(
+        "promela",
+        help="write the Promela twin of a scenario (the model SPIN checks)",
+        description="Write a self-contained Promela model of SCENARIO: the state of "
+        "reference.model, one stored SPIN state per tick, the rules of spec/model.md in their "
+        "order, the properties as assertions and a never claim (spec/spin.md).",
+    )
+    pml.add_argument("scenario", help="scenario YAML")
+    pml.add_argument("--mutant", metavar="NAME", help="render a named variant of the rules")
+    pml.add_argument("--out", metavar="FILE.pml", help="write here (default: standard output)")
+
+
+def run_promela(args: argparse.Namespace) -> int:
+    if args.mutant is not None and args.mutant not in MUTANTS:
+        raise TwinError(f"--mutant {args.mutant}: expected one of {', '.join(MUTANTS)}")
+    scenario = load_scenario(args.scenario)
+    if args.mutant:
+        scenario = dataclasses.replace(scenario, mutant=args.mutant)
+    text = render(scenario).text
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    if not args.out or Path(args.out).is_dir():
+        raise TwinError(f"--out {args.out!r}: expected a file path")
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(
+        f"promela: {args.out} (scenario {scenario.name}"
+        f"{' [' + args.mutant + ']' if args.mutant else ''})"
+    )
+    return 0

@@ -1,0 +1,254 @@
+"""SPIN as the second engine (spec/spin.md section 3): the Engine protocol of
+model_check.engine, over the Promela twin.
+
+One scenario is one build (the twin, ``spin -a``, two verifiers) and several runs of pan:
+
+- safety (a verifier built with -DSAFETY -DNOCLAIM): every invariant and step property is an
+  assertion judged at tick boundaries, and deadlock (a state that is not terminal with no
+  successor) is pan's invalid end state. pan stops at the first error; its trail comes back
+  through the reference (``trail.follow``), that check is switched off (HA_CHECK) and pan
+  runs again, until a run finds nothing. That run's counts are the graph's: ``stored - 1``
+  states (SPIN also stores the state before the initial state's d_step) and
+  ``stored + matched - 2`` transitions, the Python explorer's ``transitions``.
+- the witness (priority-preemption-possible): a run that asserts it never happens, so that
+  its "violation" is the witness.
+- liveness (the verifier with the never claim, ``-a``): an acceptance cycle is a lasso that
+  breaks one property; it is replayed through the reference, confirmed there with the
+  catalogue's own predicates, and that property switched off for the next run.
+
+A verdict is ``holds`` only from a run that explored everything it judges: a run cut by a
+bound (--max-memory as MEMLIM, --max-seconds, --max-depth as pan's -m) makes it ``unknown``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from model_check.engine import Bounds, Findings, Progress, Stats, Status, Verdict
+from model_check.properties import Property
+from model_check.spin.generate import CHECKS
+from model_check.spin.run import Build, PanRun, SpinFailed, replay, run_pan, tools
+from model_check.spin.trail import Followed, TwinMismatch, follow
+from reference.errors import InputError
+from reference.model import IDLE, is_terminal
+from reference.scenario import Scenario
+
+WITNESS = CHECKS["priority-preemption-possible"]
+SAFETY_KINDS = ("invariant", "step")
+LIVE_KINDS = ("eventually", "leads-to", "deadlock")  # no-deadlock's second half is a lasso
+STEPS_PER_TICK = 64
+"""pan's depth counts steps, several per tick (the guard, one per item of the choice, the
+d_step): --max-depth N ticks becomes -m of N times this, so at least N ticks fit."""
+DEPTHS = (1_000_000, 10_000_000)
+"""pan's -m without --max-depth, tried in turn: its stack takes about 50 bytes a step, all of
+it at start. A search deeper than the last is cut: truncated, and its verdicts unknown."""
+HASH_BITS = 24
+"""pan's -w: 2**24 slots (128 MiB, allocated at start), chained, so that more states only
+slow the search down."""
+
+
+class SpinBoundError(InputError):
+    """A bound pan has no counterpart for (exit 2)."""
+
+
+class SpinEngine:
+    """The Promela twin of the scenario, searched by SPIN's pan (exhaustive storage)."""
+
+    name = "spin"
+
+    def __init__(
+        self, folder: Path | None = None, optimise: str = "-O2", hash_bits: int = HASH_BITS
+    ) -> None:
+        self.folder = folder  # where to build (kept afterwards); None: a temporary folder
+        self.optimise = optimise  # the C compiler's: -O0 compiles in a third of the time
+        self.hash_bits = hash_bits
+
+    def run(
+        self,
+        scenario: Scenario,
+        properties: Sequence[Property],
+        bounds: Bounds,
+        progress: Progress | None = None,
+    ) -> Findings:
+        if bounds.max_states is not None:
+            raise SpinBoundError(
+                "--max-states: pan has no bound on states; with --engine spin bound the"
+                " search with --max-memory, --max-seconds or --max-depth"
+            )
+        chain = tools()
+        if self.folder is not None:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            build = Build(scenario, self.folder, chain, self.optimise)
+            return _Search(scenario, properties, bounds, build, self.hash_bits).run()
+        with tempfile.TemporaryDirectory(prefix="help-alliance-spin-") as folder:
+            build = Build(scenario, Path(folder), chain, self.optimise)
+            return _Search(scenario, properties, bounds, build, self.hash_bits).run()
+
+
+class _Search:
+    def __init__(
+        self,
+        scenario: Scenario,
+        properties: Sequence[Property],
+        bounds: Bounds,
+        build: Build,
+        hash_bits: int,
+    ) -> None:
+        self.scenario = scenario
+        self.hash_bits = hash_bits
+        self.properties = properties
+        self.bounds = bounds
+        self.build = build
+        self.started = time.monotonic()
+        self.memory = [] if bounds.max_memory_mib is None else [f"-DMEMLIM={bounds.max_memory_mib}"]
+        if bounds.max_depth is None:
+            self.depths = list(DEPTHS)
+        else:
+            self.depths = [1 + bounds.max_depth * STEPS_PER_TICK]
+        self.found: dict[str, Verdict] = {}
+        self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
+
+    def _left(self) -> float | None:
+        if self.bounds.max_seconds is None:
+            return None
+        return max(0.0, self.bounds.max_seconds - (time.monotonic() - self.started))
+
+    def _pan(self, verifier: Path, args: list[str], checks: int) -> PanRun:
+        """A run of ``verifier``; one cut by the depth of pan's stack again with a deeper
+        stack, while there is one."""
+        while True:
+            common = [f"-m{self.depths[0]}", "-n", "-c1", f"-w{self.hash_bits}"]
+            result = run_pan(verifier, [*common, *args], checks, self._left())
+            if not result.truncated or len(self.depths) == 1:
+                return result
+            self.depths.pop(0)
+
+    def run(self) -> Findings:
+        sc = self.scenario
+        active = [p for p in self.properties if p.applies(sc)]
+        witness = next((p for p in active if p.kind == "witness"), None)
+        live = [p for p in active if p.kind in LIVE_KINDS]
+        graph = self._safety(active, witness is not None or bool(live))
+        states = max(0, graph.stored - 1)
+        if witness is not None:
+            self._witness(witness, states)
+        if live:
+            self._liveness(live)
+        verdicts = []
+        for p in self.properties:
+            stopped = self.stopped.get(p.name, graph.stopped)
+            if not p.applies(sc):
+                verdicts.append(Verdict(p, Status.NOT_APPLICABLE, f"assumption: {p.assumption}"))
+            elif p.name in self.found:
+                verdicts.append(self.found[p.name])
+            elif stopped is None:
+                verdicts.append(Verdict(p, Status.HOLDS, f"exhaustive, {states} states"))
+            else:
+                verdicts.append(Verdict(p, Status.UNKNOWN, f"{stopped} after {states} states"))
+        stats = Stats(
+            states,
+            max(0, graph.stored + graph.matched - 2),
+            graph.depth,
+            time.monotonic() - self.started,
+            graph.memory_mib,
+        )
+        cut = [s for s in (graph.stopped, *self.stopped.values()) if s is not None]
+        return Findings("spin", tuple(verdicts), stats, cut[0] if cut else None)
+
+    def _safety(self, active: list[Property], more: bool) -> PanRun:
+        """Runs of the safety verifier until one finds nothing: the graph's run. Once every
+        safety property is violated and ``more`` (other runs) does not need the graph's
+        counts, the last run stands, ``decided``, as the Python explorer stops."""
+        verifier = self.build.verifier(["-DSAFETY", "-DNOCLAIM", *self.memory])
+        checks = {CHECKS[p.name]: p for p in active if p.kind in SAFETY_KINDS}
+        deadlock = next((p for p in active if p.kind == "deadlock"), None)
+        while True:
+            mask = sum(1 << n for n in checks)
+            result = self._pan(verifier, [] if deadlock is not None else ["-E"], mask)
+            if result.assertion is not None:
+                if result.assertion not in checks:
+                    raise SpinFailed(f"pan reported check {result.assertion}, not asked for")
+                prop = checks.pop(result.assertion)
+                lasso = follow(self.scenario, replay(verifier, mask).lines).lasso
+                what = "state" if prop.kind == "invariant" else "step"
+                detail = f"{what} {len(lasso.stem)} breaks it"
+                self.found[prop.name] = Verdict(prop, Status.VIOLATED, detail, lasso)
+            elif result.invalid_end and deadlock is not None:
+                lasso = follow(self.scenario, replay(verifier, mask).lines).lasso
+                detail = f"state {len(lasso.stem)} has no successor"
+                self.found[deadlock.name] = Verdict(deadlock, Status.VIOLATED, detail, lasso)
+                deadlock = None
+            else:
+                return result
+            if not checks and deadlock is None and not more:
+                return dataclasses.replace(result, decided=True)
+
+    def _witness(self, prop: Property, states: int) -> None:
+        verifier = self.build.verifier(["-DSAFETY", "-DNOCLAIM", *self.memory])
+        result = self._pan(verifier, ["-E"], 1 << WITNESS)
+        self.stopped[prop.name] = result.stopped
+        if result.assertion == WITNESS:
+            steps = len(follow(self.scenario, replay(verifier, 1 << WITNESS).lines).lasso.stem)
+            self.found[prop.name] = Verdict(prop, Status.HOLDS, f"witness: step {steps}")
+            self.stopped[prop.name] = None
+        elif result.stopped is None:
+            detail = f"no reachable step is a witness ({states} states)"
+            self.found[prop.name] = Verdict(prop, Status.VIOLATED, detail)
+
+    def _liveness(self, live: list[Property]) -> None:
+        """Runs of the verifier with the never claim (-a) until one finds no lasso."""
+        verifier = self.build.verifier(["-DNOREDUCE", *self.memory])
+        checks = {CHECKS[p.name]: p for p in live if p.name not in self.found}
+        while checks:
+            mask = sum(1 << n for n in checks)
+            result = self._pan(verifier, ["-a"], mask)
+            for p in checks.values():
+                self.stopped[p.name] = result.stopped
+            if not result.acceptance:
+                return
+            shown = replay(verifier, mask)
+            if shown.claim_line not in self.build.twin.accepting:
+                raise SpinFailed(f"an acceptance cycle ending on line {shown.claim_line}")
+            name, instance = self.build.twin.accepting[shown.claim_line]
+            prop = next(p for p in checks.values() if p.name == name)
+            followed = follow(self.scenario, shown.lines, cycle=True)
+            _confirm(self.scenario, prop, instance, followed)
+            if prop.kind == "deadlock":
+                detail = f"{self.scenario.robots[instance].name} keeps one behaviour forever"
+            else:
+                what = "ends" if followed.lasso.loop is None else "loops forever"
+                detail = f"a run {what} without the goal (instance {instance})"
+            self.found[name] = Verdict(prop, Status.VIOLATED, detail, followed.lasso)
+            self.stopped[name] = None
+            del checks[CHECKS[name]]
+
+
+def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -> None:
+    """The lasso breaks ``prop`` in the reference too, judged by the catalogue's own
+    predicates: else the claim and the catalogue disagree (a twin mismatch)."""
+    states, loop = run.states, run.lasso.loop
+    cycle = states[loop:] if loop is not None else states[-1:]
+    if prop.kind == "deadlock":
+        held = {s.robots[instance].behaviour for s in cycle}
+        breaks = loop is not None and held != {IDLE} and len(held) == 1
+        breaks = breaks and not any(is_terminal(s) for s in cycle)
+    else:
+        assert prop.goal is not None
+        goals = [prop.goal(scenario, s)[instance] for s in states]
+        if prop.trigger is None:
+            breaks = not any(goals)
+        else:
+            trigger = prop.trigger
+            breaks = any(
+                trigger(scenario, s)[instance] and not any(goals[k:]) for k, s in enumerate(states)
+            )
+        breaks = breaks and (loop is not None or is_terminal(states[-1]))
+    if not breaks:
+        raise TwinMismatch(
+            f"the lasso pan found for {prop.name} (instance {instance}) does not break it in"
+            " the reference"
+        )
