@@ -89,6 +89,13 @@ class Property:
     """What each instance of a liveness property is about, in words ("box b1"), in the order
     of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
 
+    def lasso_detail(self, scenario: Scenario, instance: int, loops: bool) -> str:
+        """A liveness verdict's words for a run that breaks ``instance``, in every engine."""
+        about = self.instances(scenario)[instance]
+        if self.kind == Kind.RECURRENCE:
+            return f"a run keeps {about} the same forever"
+        return f"a run {'loops forever' if loops else 'ends'} without the goal ({about})"
+
 
 # --- helpers over states -----------------------------------------------------------------------
 def heavy_boxes(sc: Scenario) -> list[int]:

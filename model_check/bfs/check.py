@@ -169,12 +169,7 @@ def check(
         starts = range(graph.states) if live.starts is None else live.starts
         lasso = find_lasso(graph, live.label, starts)
         if lasso is not None:
-            what = "ends" if lasso.loop is None else "loops forever"
-            about = live.prop.instances(scenario)[live.instance]
-            if live.prop.kind == Kind.RECURRENCE:
-                detail = f"a run keeps {about} the same forever"
-            else:
-                detail = f"a run {what} without the goal ({about})"
+            detail = live.prop.lasso_detail(scenario, live.instance, lasso.loop is not None)
             found[live.prop.name] = Verdict(live.prop, VIOLATED, detail, lasso)
     for p in witnesses:
         if p.name in seen:

@@ -18,7 +18,7 @@ import signal
 import sys
 from typing import Protocol, TextIO
 
-from model_check.cli import bench, check, conform, replay, simulate
+from model_check.cli import bench, check, conform, promela, replay, simulate
 from model_check.cli.arguments import Parser
 from reference.errors import InputError
 
@@ -37,6 +37,7 @@ COMMANDS: dict[str, Command] = {
     "replay": replay,
     "conform": conform,
     "bench": bench,
+    "promela": promela,
 }
 """Each subcommand's module, in the order ``--help`` lists them."""
 

@@ -6,11 +6,11 @@ import argparse
 import sys
 
 from model_check import commands, render
-from model_check.bfs.check import PythonEngine
 from model_check.cli.arguments import Parser, add_bounds, positive
 from model_check.engine import Stats
 from model_check.properties import CATALOGUE
 from model_check.report import check_exit_code
+from model_check.spin import cli as spin_cli
 
 
 def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
@@ -32,6 +32,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+    spin_cli.add_engine_argument(chk)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,12 +48,13 @@ def run(args: argparse.Namespace) -> int:
         _show(render.standard_set(len(files), commands.left_out()))
     scenarios = commands.load_scenarios(files, args.mutant)
     out = commands.prepare_out(args.out, scenarios, props)
+    engine = spin_cli.engine_for(args)
     bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
     reports = []
     for file, scenario in scenarios:
         # Files first: a standard output that fails (a full disk) loses no counterexample.
-        report = commands.check_scenario(PythonEngine(), file, scenario, props, bounds, out, watch)
+        report = commands.check_scenario(engine, file, scenario, props, bounds, out, watch)
         reports.append(report)
         if not args.json:
             _show(render.check_text(report, args.quiet))
