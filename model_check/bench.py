@@ -42,6 +42,8 @@ from model_check.arguments import positive, seconds
 from model_check.engine import Bounds
 from model_check.explore import Graph, explore, rss_mib
 from model_check.liveness import cyclic_nodes
+from model_check.spin.bench import measure as spin_measure
+from model_check.spin.run import tools as spin_tools
 from reference.scenario import Box, Channel, Robot, Scenario, load_scenario
 
 T = TypeVar("T")
@@ -97,6 +99,7 @@ class Row:
     transitions_per_second: float | None = None
     peak_rss_mib: float | None = None
     bytes_per_state: float | None = None  # None also when the peak was no higher than before
+    engine: str = "python"  # or "spin": its bytes per state are pan's state store alone
 
 
 Parser = TypeVar("Parser", bound=argparse.ArgumentParser)
@@ -133,6 +136,13 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "--json",
         action="store_true",
         help="print the rows as a JSON list on stdout (the rest goes to stderr)",
+    )
+    bench.add_argument(
+        "--engine",
+        choices=("python", "spin", "both"),
+        default="python",
+        help="the Python explorer (default), SPIN over the Promela twin, or both, with the"
+        " ratio of their times",
     )
 
 
@@ -182,24 +192,35 @@ def run_bench(args: argparse.Namespace) -> int:
         # A ladder rung with at least the delay and the loss budget of a rung of its family
         # that hit the limit has at least as many states (every run of that one is a run of
         # this one), so it would hit the limit too: it is skipped.
-        hit: dict[tuple[int, int], list[tuple[int, int]]] = {}  # family -> (delay, loss)
+        hit: dict[tuple[str, tuple[int, int]], list[tuple[int, int]]] = {}  # family -> (d, l)
         # The largest exhaustive rung so far that networkx can hold in memory.
         largest: tuple[int, Rung] | None = None
+        engines = ("python", "spin") if args.engine == "both" else (args.engine,)
+        if "spin" in engines:
+            spin_tools()  # missing: one line and exit 2, before any rung
         for rung in rungs:
             ch = rung.scenario.channel
-            done = hit.setdefault(rung.family, []) if rung.family is not None else []
-            if any(ch.delay_max >= d and ch.loss_budget >= k for d, k in done):
-                row = _row(rung, SKIPPED)
-            else:
-                row = _measure_apart(rung, args.rung_seconds)
-                if row.status != EXHAUSTIVE:
-                    done.append((ch.delay_max, ch.loss_budget))
-                elif (row.states or 0) <= SCC_MAX_STATES and (
-                    largest is None or (row.states or 0) > largest[0]
-                ):
-                    largest = (row.states or 0, rung)
-            rows.append(row)
-            print(_format(row, width), file=out, flush=True)
+            pair = []
+            for engine in engines:
+                family = (engine, rung.family) if rung.family is not None else None
+                done = hit.setdefault(family, []) if family is not None else []
+                if any(ch.delay_max >= d and ch.loss_budget >= k for d, k in done):
+                    row = replace(_row(rung, SKIPPED), engine=engine)
+                else:
+                    row = _measure_engine(engine, rung, args.rung_seconds)
+                    if row.status != EXHAUSTIVE:
+                        done.append((ch.delay_max, ch.loss_budget))
+                    elif (
+                        engine == "python"
+                        and (row.states or 0) <= SCC_MAX_STATES
+                        and (largest is None or (row.states or 0) > largest[0])
+                    ):
+                        largest = (row.states or 0, rung)
+                rows.append(row)
+                pair.append(row)
+                print(_format(row, width), file=out, flush=True)
+            if len(pair) == 2:
+                print(_ratio(*pair), file=out, flush=True)
         print(file=out)
         if largest is None:
             print(
@@ -297,6 +318,34 @@ class _Alarm:
         if self._armed:
             self.rang = True
             raise KeyboardInterrupt
+
+
+def _measure_engine(engine: str, rung: Rung, seconds: float) -> Row:
+    """A rung's row by one engine: the Python explorer in a process of its own, or SPIN
+    (model_check/spin/bench.py), whose pan is a process of its own anyway."""
+    if engine == "python":
+        return _measure_apart(rung, seconds)
+    status, states, transitions, elapsed, peak, per_state = spin_measure(rung.scenario, seconds)
+    return replace(
+        _row(rung, status),
+        states=states,
+        transitions=transitions,
+        seconds=elapsed,
+        states_per_second=states / elapsed,
+        transitions_per_second=transitions / elapsed,
+        peak_rss_mib=peak,
+        bytes_per_state=per_state or None,
+        engine="spin",
+    )
+
+
+def _ratio(python: Row, spin: Row) -> str:
+    """How many times sooner SPIN was: at least that much when Python hit the limit first."""
+    if python.seconds is None or not spin.seconds:
+        return "  python / spin time: -"
+    ratio = python.seconds / spin.seconds
+    bound = "" if python.status == EXHAUSTIVE else " at least (python did not finish)"
+    return f"  python / spin time: {ratio:.1f}x{bound}"
 
 
 def _measure_apart(rung: Rung, seconds: float) -> Row:
@@ -450,7 +499,7 @@ _COLUMNS = (  # title, width
 
 def _header(width: int) -> str:
     cells = " ".join(f"{title:>{w}}" for title, w in _COLUMNS)
-    return f"{'rung':<{width}} {cells}  status"
+    return f"{'rung':<{width}} {'engine':6} {cells}  status"
 
 
 def _format(row: Row, width: int) -> str:
@@ -470,7 +519,7 @@ def _format(row: Row, width: int) -> str:
     cells = " ".join(
         f"{'-' if v is None else v:>{w}}" for v, (_, w) in zip(values, _COLUMNS, strict=True)
     )
-    return f"{row.name:<{width}} {cells}  {row.status}"
+    return f"{row.name:<{width}} {row.engine:6} {cells}  {row.status}"
 
 
 def _whole(x: float | None) -> int | None:
@@ -478,7 +527,12 @@ def _whole(x: float | None) -> int | None:
 
 
 def _finish(rows: list[Row], as_json: bool, out: TextIO) -> None:
-    for line in _targets(rows):
+    python = [r for r in rows if r.engine == "python"]
+    spin = [r for r in rows if r.engine == "spin"]
+    for line in [
+        *(_targets(python) if python else []),
+        *(_spin_targets(python, spin) if spin else []),
+    ]:
         print(line, file=out)
     if as_json:
         json.dump([asdict(r) for r in rows], sys.stdout, indent=2)
@@ -528,6 +582,53 @@ def _targets(rows: list[Row]) -> list[str]:
         most = max(explored, key=lambda r: r.states or 0)
         text += f"; most states in one rung {most.states}, {most.name}, {most.status}"
     lines.append(text + ")")
+    return lines
+
+
+SPIN_SOONER = 10  # times sooner than the Python engine on the larger rungs
+SPIN_BYTES = 64  # bytes per stored state, exhaustive storage
+SPIN_SECONDS = 300  # for the ten-million-state rung
+
+
+def _spin_targets(python: list[Row], spin: list[Row]) -> list[str]:
+    """The issue's SPIN targets: on the rungs Python does not finish, a verdict ten times
+    sooner; at most 64 bytes per state; the ten-million-state rung in five minutes."""
+    by_name = {r.name: r for r in python}
+    larger = [
+        (by_name[r.name], r)
+        for r in spin
+        if r.name in by_name and by_name[r.name].status not in (EXHAUSTIVE, SKIPPED) and r.seconds
+    ]
+    lines = []
+    if larger:
+        ratios = [(p.seconds or 0.0) / (s.seconds or 1.0) for p, s in larger]
+        done = [s for _, s in larger if s.status == EXHAUSTIVE]
+        lines.append(
+            f"target spin >= {SPIN_SOONER}x sooner on the rungs python does not finish:"
+            f" {_reached(len(done) == len(larger) and min(ratios) >= SPIN_SOONER)}"
+            f" ({len(done)} of {len(larger)} finished by spin; at least"
+            f" {statistics.median(ratios):.1f}x sooner in the median, {min(ratios):.1f}x least)"
+        )
+    else:
+        lines.append(f"target spin >= {SPIN_SOONER}x sooner: no rung python left unfinished")
+    sizes = [r.bytes_per_state for r in spin if r.bytes_per_state and (r.states or 0) >= LARGE]
+    if sizes:
+        median = statistics.median(sizes)
+        lines.append(
+            f"target spin <= {SPIN_BYTES} bytes per stored state: {_reached(median <= SPIN_BYTES)}"
+            f" (median {median:.0f} over {len(sizes)} rungs of >= {LARGE} states, least"
+            f" {min(sizes):.0f})"
+        )
+    big = [r for r in spin if r.status == EXHAUSTIVE and (r.states or 0) >= TARGET_STATES]
+    if big:
+        fastest = min(big, key=lambda r: r.seconds or 0.0)
+        lines.append(
+            f"target spin: a {TARGET_STATES}-state rung in {SPIN_SECONDS} s:"
+            f" {_reached((fastest.seconds or 0.0) <= SPIN_SECONDS)} ({fastest.name},"
+            f" {fastest.states} states in {fastest.seconds:.0f} s)"
+        )
+    else:
+        lines.append(f"target spin: a {TARGET_STATES}-state rung in {SPIN_SECONDS} s: no such rung")
     return lines
 
 

@@ -25,7 +25,7 @@ from model_check.cli import CHECKED, SCENARIOS
 from model_check.counterexample import confirm, load_trace
 from model_check.engine import Bounds, Findings, Status
 from model_check.properties import BY_NAME, CATALOGUE
-from model_check.spin.engine import SpinEngine
+from model_check.spin.engine import SAFETY, SpinEngine
 from model_check.spin.generate import UNSUPPORTED_MUTANTS, parse_state, render
 from model_check.spin.run import Build, SpinUnavailable, Tools, run_pan, tools
 from model_check.spin.trail import TwinMismatch, follow
@@ -126,7 +126,7 @@ def _reference_graph(sc: Scenario) -> set[State]:
 def _twin_graph(sc: Scenario, folder: Path, spin: Tools, text: str | None = None) -> set[State]:
     """Every state the twin's search reaches, as the twin prints it (a -DPRINTF verifier)."""
     build = Build(sc, folder, spin, FAST, text)
-    verifier = build.verifier(["-DSAFETY", "-DNOCLAIM", "-DPRINTF"])
+    verifier = build.verifier([*SAFETY, "-DPRINTF"])
     output = run_pan(verifier, ["-m1000000", "-n", "-w18"], 0, None, printing=True).output
     return {parse_state(sc, line) for line in output.splitlines() if line.startswith("S ")}
 
@@ -144,8 +144,8 @@ def test_same_states(name: str, mutant: str, spin: Tools, tmp_path: Path) -> Non
 # The rule changed in the twin alone: D14's request types swapped (a box that did not move in
 # try asks for help of type fault, one that stopped in push of type heavy).
 CHANGED_RULE = (
-    "rt = (ME.phase == P_TRY -> HEAVY : FAULT)",
-    "rt = (ME.phase == P_TRY -> FAULT : HEAVY)",
+    "rt = (MY(phase) == P_TRY -> HEAVY : FAULT)",
+    "rt = (MY(phase) == P_TRY -> FAULT : HEAVY)",
 )
 
 
@@ -155,7 +155,7 @@ def test_a_rule_changed_in_the_twin_alone_is_caught(spin: Tools, tmp_path: Path)
     assert text.count(CHANGED_RULE[0]) == 1
     changed = text.replace(*CHANGED_RULE)
     build = Build(sc, tmp_path, spin, FAST, changed)
-    graph = run_pan(build.verifier(["-DSAFETY", "-DNOCLAIM"]), ["-m1000000", "-n"], 0, None)
+    graph = run_pan(build.verifier(SAFETY), ["-m1000000", "-n", "-w18"], 0, None)
     python = PythonEngine().run(sc, CATALOGUE, Bounds())
     assert (graph.stored - 1, graph.stored + graph.matched - 2) != (
         python.stats.states,

@@ -38,6 +38,12 @@ from reference.model import IDLE, is_terminal
 from reference.scenario import Scenario
 
 WITNESS = CHECKS["priority-preemption-possible"]
+STORAGE = ["-DNOREDUCE", "-DCOLLAPSE"]
+"""Every verifier: no partial-order reduction (the twin's remote references rule it out, and
+with one tick per atomic block it would reduce nothing), and COLLAPSE, pan's exhaustive
+compression, which stores each distinct robot record, world and channel once."""
+SAFETY = ["-DSAFETY", "-DNOCLAIM", *STORAGE]
+LIVENESS = STORAGE
 SAFETY_KINDS = ("invariant", "step")
 LIVE_KINDS = ("eventually", "leads-to", "deadlock")  # no-deadlock's second half is a lasso
 STEPS_PER_TICK = 64
@@ -83,10 +89,10 @@ class SpinEngine:
         if self.folder is not None:
             self.folder.mkdir(parents=True, exist_ok=True)
             build = Build(scenario, self.folder, chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits).run()
+            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
         with tempfile.TemporaryDirectory(prefix="help-alliance-spin-") as folder:
             build = Build(scenario, Path(folder), chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits).run()
+            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
 
 
 class _Search:
@@ -97,9 +103,11 @@ class _Search:
         bounds: Bounds,
         build: Build,
         hash_bits: int,
+        progress: Progress | None,
     ) -> None:
         self.scenario = scenario
         self.hash_bits = hash_bits
+        self.progress = progress
         self.properties = properties
         self.bounds = bounds
         self.build = build
@@ -117,12 +125,17 @@ class _Search:
             return None
         return max(0.0, self.bounds.max_seconds - (time.monotonic() - self.started))
 
+    def _watch(self, states: int, transitions: int, depth: int, memory: float) -> None:
+        if self.progress is not None:
+            seconds = time.monotonic() - self.started
+            self.progress(Stats(states, transitions, depth, seconds, memory), 0)
+
     def _pan(self, verifier: Path, args: list[str], checks: int) -> PanRun:
         """A run of ``verifier``; one cut by the depth of pan's stack again with a deeper
         stack, while there is one."""
         while True:
             common = [f"-m{self.depths[0]}", "-n", "-c1", f"-w{self.hash_bits}"]
-            result = run_pan(verifier, [*common, *args], checks, self._left())
+            result = run_pan(verifier, [*common, *args], checks, self._left(), watch=self._watch)
             if not result.truncated or len(self.depths) == 1:
                 return result
             self.depths.pop(0)
@@ -163,7 +176,7 @@ class _Search:
         """Runs of the safety verifier until one finds nothing: the graph's run. Once every
         safety property is violated and ``more`` (other runs) does not need the graph's
         counts, the last run stands, ``decided``, as the Python explorer stops."""
-        verifier = self.build.verifier(["-DSAFETY", "-DNOCLAIM", *self.memory])
+        verifier = self.build.verifier([*SAFETY, *self.memory])
         checks = {CHECKS[p.name]: p for p in active if p.kind in SAFETY_KINDS}
         deadlock = next((p for p in active if p.kind == "deadlock"), None)
         while True:
@@ -188,7 +201,7 @@ class _Search:
                 return dataclasses.replace(result, decided=True)
 
     def _witness(self, prop: Property, states: int) -> None:
-        verifier = self.build.verifier(["-DSAFETY", "-DNOCLAIM", *self.memory])
+        verifier = self.build.verifier([*SAFETY, *self.memory])
         result = self._pan(verifier, ["-E"], 1 << WITNESS)
         self.stopped[prop.name] = result.stopped
         if result.assertion == WITNESS:
@@ -201,7 +214,7 @@ class _Search:
 
     def _liveness(self, live: list[Property]) -> None:
         """Runs of the verifier with the never claim (-a) until one finds no lasso."""
-        verifier = self.build.verifier(["-DNOREDUCE", *self.memory])
+        verifier = self.build.verifier([*LIVENESS, *self.memory])
         checks = {CHECKS[p.name]: p for p in live if p.name not in self.found}
         while checks:
             mask = sum(1 << n for n in checks)

@@ -197,6 +197,8 @@ def _defines(scenario: Scenario) -> tuple[list[str], int, int]:
         f"#define CAP {capacity}",
         f"#define MAXSENT {max_sent}",
         f"#define PMAX {max(b.priority for b in scenario.boxes)}",
+        "#define ROBOTS(X) " + " ".join(f"X({i})" for i in range(n)),
+        "#define FAULTS(X) " + " ".join(f"X({f})" for f in range(len(faults))),
         f"#define DELAY_MIN {ch.delay_min}",
         f"#define DELAY_MAX {ch.delay_max}",
         f"#define HOLD_UNTIL {hold}",
@@ -265,13 +267,17 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     """The never claim of the liveness properties (spec/spin.md section 2), and the line (from
     0) of each instance's accepting loop, by which a trail names what it breaks.
 
-    The claim picks, in the initial state, one ``eventually`` instance (its goal must never
-    hold from there on), or goes to T0, where it waits and may enter any ``leads-to``
-    instance in a state whose trigger holds and goal does not, or the "one behaviour forever"
-    of no-deadlock in a state of a robot active on a slot; it then accepts for as long as the
-    goal stays false (the behaviour stays). An accepting cycle is a lasso of the graph; a
-    terminal state in an accepting loop is a run that ends there (pan's stutter extension).
-    No fairness is needed (spec/properties.md section 2): every lasso is an admissible run.
+    The claim judges tick boundaries only: inside a tick (``mid``) a robot's record may
+    already be updated and another's not yet, so there every accepting loop accepts, and no
+    loop is entered. It first passes over the state before the initial state and the initial
+    atomic block; in the initial state it picks one ``eventually`` instance whose goal does
+    not hold (the goal must then never hold at a later boundary), or goes to T0, where it
+    waits and may enter, at any boundary, a ``leads-to`` instance whose trigger holds and goal
+    does not, or the "one behaviour forever" of no-deadlock for a robot active on a slot; it
+    then accepts for as long as the goal stays false (the behaviour stays). An accepting
+    cycle is a lasso of the graph; a terminal state in an accepting loop is a run that ends
+    there (pan's stutter extension). No fairness is needed (spec/properties.md section 2):
+    every lasso is an admissible run.
     """
     n, m = scenario.n, scenario.m
     heavy = heavy_boxes(scenario)
@@ -279,12 +285,17 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     waits: list[str] = []
     loops: list[tuple[str, str, str, int]] = []  # (label, condition, property, instance)
 
+    def of(k: int, field: str) -> str:
+        return f"Robot[{k + 1}]:{field}"
+
     def pusher(x: int, j: int) -> str:
         return (
-            f"(alive[{x}] && rb[{x}].beh1 != 0 && PUSHING_PHASE(rb[{x}].phase)"
-            f" && SBOX(BEH({x})) == {j})"
+            f"(alive[{x}] && {of(x, 'beh1')} != 0 && PUSHING_PHASE({of(x, 'phase')})"
+            f" && SBOX({of(x, 'beh1')} - 1) == {j})"
         )
 
+    start.append("    :: LIVE(10) && !ALL_REMAINING_ZERO -> goto accept_mission")
+    loops.append(("accept_mission", "!ALL_REMAINING_ZERO", "mission-completes", 0))
     for x, j in enumerate(heavy):
         pairs = []
         for k in range(n):
@@ -294,20 +305,23 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
                 others = " && ".join(f"!{pusher(o, j)}" for o in range(n) if o not in (k, h))
                 pairs.append(
                     f"({pusher(k, j)} && {pusher(h, j)}{' && ' + others if others else ''}"
-                    f" && rb[{k}].phase == P_JOINT && PARTNER({k}) == {h}"
-                    f" && rb[{h}].phase == P_H_JOINT && BEH({h}) == HELP_SLOT({j}, {k}))"
+                    f" && {of(k, 'phase')} == P_JOINT && {of(k, 'partner1')} == {h + 1}"
+                    f" && {of(h, 'phase')} == P_H_JOINT"
+                    f" && {of(h, 'beh1')} == HELP_SLOT({j}, {k}) + 1)"
                 )
         goal = f"({' || '.join(pairs) or '0'} || remaining[{j}] == 0)"
-        start.append(f"    :: LIVE(11) -> goto accept_shared_{x}")
+        start.append(f"    :: LIVE(11) && !{goal} -> goto accept_shared_{x}")
         loops.append((f"accept_shared_{x}", f"!{goal}", "every-heavy-box-eventually-shared", x))
-    start.insert(0, "    :: LIVE(10) -> goto accept_mission")
-    loops.insert(0, ("accept_mission", "!ALL_REMAINING_ZERO", "mission-completes", 0))
     for r in range(n):
         for j in range(m):
             x = r * m + j
-            trigger = f"(rb[{r}].beh1 == {j + 1} && rb[{r}].phase == P_WAIT)"
-            goal = f"((rb[{r}].beh1 == {j + 1} && rb[{r}].partner1 != 0) || remaining[{j}] == 0)"
-            waits.append(f"    :: LIVE(12) && {trigger} && !{goal} -> goto accept_request_{x}")
+            trigger = f"({of(r, 'beh1')} == {j + 1} && {of(r, 'phase')} == P_WAIT)"
+            goal = (
+                f"(({of(r, 'beh1')} == {j + 1} && {of(r, 'partner1')} != 0) || remaining[{j}] == 0)"
+            )
+            waits.append(
+                f"    :: LIVE(12) && !mid && {trigger} && !{goal} -> goto accept_request_{x}"
+            )
             loops.append(
                 (f"accept_request_{x}", f"!{goal}", "every-request-eventually-answered", x)
             )
@@ -315,18 +329,16 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
         for s in range(m + m * n):
             if s >= m and (s - m) % n == i:
                 continue  # nobody helps itself
-            stays = f"(rb[{i}].beh1 == {s + 1} && !TERMINAL)"
-            waits.append(f"    :: LIVE(13) && {stays} -> goto accept_stuck_{i}_{s}")
+            stays = f"({of(i, 'beh1')} == {s + 1} && !TERMINAL)"
+            waits.append(f"    :: LIVE(13) && !mid && {stays} -> goto accept_stuck_{i}_{s}")
             loops.append((f"accept_stuck_{i}_{s}", stays, "no-deadlock", i))
     head = [
         "",
         "/* spec/spin.md section 2: the liveness properties, one accepting loop per instance */",
         "#define LIVE(n) c_expr { (ha_mask >> (n)) & 1 }",
-        "/* the state before the initial state's d_step: by none with age 0 is no model state */",
-        "#define PREINIT (rb[0].by1[0] == 0 && rb[0].age[0] == 0)",
         "never {",
         "    do",
-        "    :: PREINIT -> skip",
+        "    :: mid || _nr_pr <= N -> skip   /* before the initial state, or inside a tick */",
         "    :: else -> break",
         "    od;",
         "    if",
@@ -344,7 +356,7 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     for label, condition, prop, instance in loops:
         body.append(f"{label}:")
         accepting[len(body)] = (prop, instance)
-        body.append(f"    do :: {condition} od;")
+        body.append(f"    do :: mid || {condition} od;")
     body[-1] = body[-1].rstrip(";")
     body.append("}")
     return "\n".join(body) + "\n", accepting

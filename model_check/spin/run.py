@@ -15,8 +15,9 @@ import re
 import shutil
 import signal
 import subprocess
+import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -108,6 +109,7 @@ class PanRun:
     vector: int  # bytes of one state vector
     seconds: float
     memory_mib: float  # pan's "total actual memory usage"
+    states_mib: float  # pan's "actual memory usage for states": the state store alone
     assertion: int | None  # n of the twin's "viol != n" that failed
     invalid_end: bool  # a state that is not terminal has no successor
     acceptance: bool  # an acceptance cycle (with -a)
@@ -141,8 +143,16 @@ _NUMBER = {
     "depth": re.compile(r"depth reached (\d+)"),
 }
 _MEMORY = re.compile(r"^\s*([\d.]+)\s+total actual memory usage", re.M)
+_STORE = re.compile(r"^\s*([\d.]+)\s+actual memory usage for states", re.M)
 _ASSERTION = re.compile(r"assertion violated \((.*?)\)")
 _CHECK = re.compile(r"viol!=(\d+)")
+
+
+Watch = Callable[[int, int, int, float], None]
+"""Told pan's progress, each million states: states, transitions, depth, MiB."""
+_PROGRESS = re.compile(
+    r"^Depth=\s*(\d+) States=\s*([\d.e+]+) Transitions=\s*([\d.e+]+) Memory=\s*([\d.]+)"
+)
 
 
 def run_pan(
@@ -151,20 +161,22 @@ def run_pan(
     checks: int,
     timeout: float | None,
     printing: bool = False,
+    watch: Watch | None = None,
 ) -> PanRun:
     """Run ``verifier`` with pan's ``args`` and the twin's checks ``checks`` (HA_CHECK).
 
     A run past ``timeout`` seconds is sent SIGINT, on which pan stops and reports what it
     has; Ctrl-C reaches pan too (it is in the same process group) and ends it the same way.
     With ``printing`` (and a verifier built with -DPRINTF) the twin prints every tick it
-    takes into the output (HA_PRINT).
+    takes into the output (HA_PRINT). ``watch`` is told pan's progress as it reports it.
     """
     env = {**os.environ, "HA_CHECK": str(checks)}
     env.pop("HA_PRINT", None)
     if printing:
         env["HA_PRINT"] = "1"
     started = time.monotonic()
-    timed_out = interrupted = False
+    interrupted = False
+    lines: list[str] = []
     with subprocess.Popen(
         [str(verifier), *args],
         cwd=verifier.parent,
@@ -173,18 +185,45 @@ def run_pan(
         stderr=subprocess.STDOUT,
         text=True,
     ) as pan:
-        try:
-            output, _ = pan.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            timed_out = True
+        assert pan.stdout is not None
+        rang = threading.Event()
+
+        def ring() -> None:
+            rang.set()
             pan.send_signal(signal.SIGINT)
-            output, _ = pan.communicate()
-        except KeyboardInterrupt:
-            interrupted = True
-            output, _ = pan.communicate()
+
+        alarm = threading.Timer(timeout, ring) if timeout is not None else None
+        if alarm is not None:
+            alarm.start()
+        try:
+            while True:
+                try:
+                    line = pan.stdout.readline()
+                except KeyboardInterrupt:  # pan has the SIGINT too: it reports and ends
+                    interrupted = True
+                    continue
+                if not line:
+                    break
+                lines.append(line)
+                shown = _PROGRESS.match(line)
+                if watch is not None and shown is not None:
+                    depth, states, steps, memory = shown.groups()
+                    watch(int(float(states)), int(float(steps)), int(depth), float(memory))
+        finally:
+            if alarm is not None:
+                alarm.cancel()
+        pan.wait()
+    timed_out = (
+        alarm is not None
+        and alarm.finished.is_set()
+        and not interrupted
+        and (time.monotonic() - started >= (timeout or 0))
+    )
+    output = "".join(lines)
     seconds = time.monotonic() - started
     numbers = {k: int(m.group(1)) if (m := rx.search(output)) else 0 for k, rx in _NUMBER.items()}
     memory = _MEMORY.search(output)
+    store = _STORE.search(output)
     assertion = None
     for text in _ASSERTION.findall(output):
         check = _CHECK.fullmatch(text.replace(" ", ""))
@@ -200,6 +239,7 @@ def run_pan(
         vector=numbers["vector"],
         seconds=seconds,
         memory_mib=float(memory.group(1)) if memory else 0.0,
+        states_mib=float(store.group(1)) if store else 0.0,
         assertion=assertion,
         invalid_end=re.search(r"^pan:\d+: invalid end state", output, re.M) is not None,
         acceptance=re.search(r"^pan:\d+: acceptance cycle", output, re.M) is not None,
