@@ -41,3 +41,10 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         action="store_true",
         help="print the rows as a JSON list on stdout (the rest goes to stderr)",
     )
+    bench.add_argument(
+        "--engine",
+        choices=("python", "spin", "both"),
+        default="python",
+        help="the Python explorer (default), SPIN over the Promela twin, or both, with the"
+        " ratio of their times",
+    )
