@@ -296,3 +296,19 @@ def test_spin_is_on_the_path_in_ci() -> None:
     """Under CI, SPIN must be there (.ci/run installs it): a skip cannot hide the cross-check."""
     if os.environ.get("CI"):
         assert shutil.which("spin") is not None
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "bound"),
+    [("--max-depth", "1", "max-depth"), ("--max-memory", "1", "max-memory")],
+)
+def test_a_bound_leaves_every_verdict_unknown(
+    flag: str, value: str, bound: str, spin: Tools, tmp_path: Path
+) -> None:
+    """A search pan cut short (its depth, MEMLIM) decides nothing: unknown, never holds."""
+    two = str(SCENARIOS / "two-robots-one-heavy.yaml")
+    done = cli("check", two, "--engine", "spin", flag, value, "--json", "--out", str(tmp_path))
+    assert done.returncode == 2, done.stderr
+    rows = json.loads(done.stdout)
+    assert {r["verdict"] for r in rows} == {"unknown", "n/a"}
+    assert all(bound in str(r["detail"]) for r in rows if r["verdict"] == "unknown")

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from model_check.check import PythonEngine
 from model_check.engine import Engine
-from model_check.spin.engine import SpinBoundError, SpinEngine
-from model_check.spin.generate import UNSUPPORTED_MUTANTS, TwinError, render
+from model_check.spin.engine import NO_MAX_STATES, SpinEngine
+from model_check.spin.generate import TwinError, render, renders
 from model_check.spin.run import tools
 from reference.model import MUTANTS
 from reference.scenario import load_scenario
@@ -39,15 +39,8 @@ def engine_for(args: argparse.Namespace) -> Engine:
         return PythonEngine()
     tools()
     if args.max_states is not None:
-        raise SpinBoundError(
-            "--max-states: pan has no bound on states; with --engine spin bound the search"
-            " with --max-memory, --max-seconds or --max-depth"
-        )
-    if args.mutant in UNSUPPORTED_MUTANTS:
-        raise TwinError(
-            f"--mutant {args.mutant}: the Promela twin does not render it:"
-            f" {UNSUPPORTED_MUTANTS[args.mutant]} (use --engine python)"
-        )
+        raise NO_MAX_STATES
+    renders(args.mutant or "")
     return SpinEngine()
 
 

@@ -8,7 +8,7 @@ One scenario is one build (the twin, ``spin -a``, two verifiers) and several run
   successor) is pan's invalid end state. pan stops at the first error; its trail comes back
   through the reference (``trail.follow``), that check is switched off (HA_CHECK) and pan
   runs again, until a run finds nothing. That run's counts are the graph's: ``stored - 1``
-  states (SPIN also stores the state before the initial state's d_step) and
+  states (pan also stores the state before the initial atomic block) and
   ``stored + matched - 2`` transitions, the Python explorer's ``transitions``.
 - the witness (priority-preemption-possible): a run that asserts it never happens, so that
   its "violation" is the witness.
@@ -46,9 +46,6 @@ SAFETY = ["-DSAFETY", "-DNOCLAIM", *STORAGE]
 LIVENESS = STORAGE
 SAFETY_KINDS = ("invariant", "step")
 LIVE_KINDS = ("eventually", "leads-to", "deadlock")  # no-deadlock's second half is a lasso
-STEPS_PER_TICK = 64
-"""pan's depth counts steps, several per tick (the guard, one per item of the choice, the
-d_step): --max-depth N ticks becomes -m of N times this, so at least N ticks fit."""
 DEPTHS = (1_000_000, 10_000_000)
 """pan's -m without --max-depth, tried in turn: its stack takes about 50 bytes a step, all of
 it at start. A search deeper than the last is cut: truncated, and its verdicts unknown."""
@@ -61,15 +58,18 @@ class SpinBoundError(InputError):
     """A bound pan has no counterpart for (exit 2)."""
 
 
+NO_MAX_STATES = SpinBoundError(
+    "--max-states: pan has no bound on states; with --engine spin bound the search with"
+    " --max-memory, --max-seconds or --max-depth"
+)
+
+
 class SpinEngine:
     """The Promela twin of the scenario, searched by SPIN's pan (exhaustive storage)."""
 
     name = "spin"
 
-    def __init__(
-        self, folder: Path | None = None, optimise: str = "-O2", hash_bits: int = HASH_BITS
-    ) -> None:
-        self.folder = folder  # where to build (kept afterwards); None: a temporary folder
+    def __init__(self, optimise: str = "-O2", hash_bits: int = HASH_BITS) -> None:
         self.optimise = optimise  # the C compiler's: -O0 compiles in a third of the time
         self.hash_bits = hash_bits
 
@@ -81,15 +81,8 @@ class SpinEngine:
         progress: Progress | None = None,
     ) -> Findings:
         if bounds.max_states is not None:
-            raise SpinBoundError(
-                "--max-states: pan has no bound on states; with --engine spin bound the"
-                " search with --max-memory, --max-seconds or --max-depth"
-            )
+            raise NO_MAX_STATES
         chain = tools()
-        if self.folder is not None:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            build = Build(scenario, self.folder, chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
         with tempfile.TemporaryDirectory(prefix="help-alliance-spin-") as folder:
             build = Build(scenario, Path(folder), chain, self.optimise)
             return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
@@ -116,7 +109,8 @@ class _Search:
         if bounds.max_depth is None:
             self.depths = list(DEPTHS)
         else:
-            self.depths = [1 + bounds.max_depth * STEPS_PER_TICK]
+            # pan's depth counts steps, several per tick: at least N ticks fit
+            self.depths = [1 + bounds.max_depth * build.twin.steps]
         self.found: dict[str, Verdict] = {}
         self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
 
@@ -147,9 +141,10 @@ class _Search:
         live = [p for p in active if p.kind in LIVE_KINDS]
         graph = self._safety(active, witness is not None or bool(live))
         states = max(0, graph.stored - 1)
-        if witness is not None:
+        # A graph cut by a bound (or Ctrl-C) leaves the other runs nothing to decide in time.
+        if witness is not None and graph.stopped is None:
             self._witness(witness, states)
-        if live:
+        if live and graph.stopped is None:
             self._liveness(live)
         verdicts = []
         for p in self.properties:

@@ -55,6 +55,20 @@ CHECKS = {
     "no-deadlock": 13,
 }
 MUTANT_FLAGS = {name: "MUT_" + name.upper().replace("-", "_") for name in MUTANTS}
+PARAMETERS = (  # the template's name of each Params field (spec/motivation.md section 2)
+    ("THETA", "theta"),
+    ("DELTA_FAST", "delta_fast"),
+    ("DELTA_SLOW", "delta_slow"),
+    ("TAU", "tau"),
+    ("PHI", "phi"),
+    ("PSI", "psi"),
+    ("LAM", "lam"),
+    ("BROADCAST_PERIOD", "broadcast_period"),
+    ("REQUEST_PERIOD", "request_period"),
+    ("RESETP", "reset_period"),
+    ("HELP_INTERVAL", "help_interval"),
+    ("HELP_VALUE", "help_value"),
+)
 
 _INT_BITS = 31  # a packed copy, with its two marks, is a non-negative Promela int
 _BYTE, _SHORT = 255, 32767
@@ -71,16 +85,22 @@ class Twin:
     text: str
     capacity: int  # CAP: copies the channel array holds
     max_sent: int  # MAXSENT: messages one robot sends in one tick, at most
+    steps: int  # pan's steps in one tick, at most (its depth counts steps, not ticks)
     accepting: dict[int, tuple[str, int]]  # line of each accepting loop: (property, instance)
+
+
+def renders(mutant: str) -> None:
+    """:class:`TwinError` for a mutant the twin does not render."""
+    if mutant in UNSUPPORTED_MUTANTS:
+        raise TwinError(
+            f"--mutant {mutant}: the Promela twin does not render it:"
+            f" {UNSUPPORTED_MUTANTS[mutant]} (--engine python checks it)"
+        )
 
 
 def render(scenario: Scenario) -> Twin:
     """The Promela model of ``scenario`` (with its mutant), or :class:`TwinError`."""
-    if scenario.mutant in UNSUPPORTED_MUTANTS:
-        raise TwinError(
-            f"--mutant {scenario.mutant}: the Promela twin does not render it:"
-            f" {UNSUPPORTED_MUTANTS[scenario.mutant]}"
-        )
+    renders(scenario.mutant)
     defines, capacity, max_sent = _defines(scenario)
     template = importlib.resources.files(__package__).joinpath(TEMPLATE).read_text("utf-8")
     header = (
@@ -90,7 +110,10 @@ def render(scenario: Scenario) -> Twin:
     claim, accepting = _claim(scenario)
     first = text.count("\n") + 1  # the claim's first line
     lines = {first + at: what for at, what in accepting.items()}
-    return Twin(text + claim, capacity, max_sent, lines)
+    # the guard, two per fault and search item, three d_steps, five per copy, and per robot a
+    # blank, a decision and a sensing of four steps each
+    steps = 8 + 2 * (len(scenario.faults) + scenario.n) + 5 * capacity + 12 * scenario.n
+    return Twin(text + claim, capacity, max_sent, steps, lines)
 
 
 def bounds(scenario: Scenario) -> tuple[int, int]:
@@ -219,18 +242,10 @@ def _defines(scenario: Scenario) -> tuple[list[str], int, int]:
         f"#define MASK_BOX {(1 << w_box) - 1}",
         f"#define MASK_ROBOT {(1 << w_robot) - 1}",
         # parameters (spec/motivation.md section 2), by robot index r
-        _per_robot(scenario, "THETA", lambda i: params[i].theta),
-        _per_robot(scenario, "DELTA_FAST", lambda i: params[i].delta_fast),
-        _per_robot(scenario, "DELTA_SLOW", lambda i: params[i].delta_slow),
-        _per_robot(scenario, "TAU", lambda i: params[i].tau),
-        _per_robot(scenario, "PHI", lambda i: params[i].phi),
-        _per_robot(scenario, "PSI", lambda i: params[i].psi),
-        _per_robot(scenario, "LAM", lambda i: params[i].lam),
-        _per_robot(scenario, "BROADCAST_PERIOD", lambda i: params[i].broadcast_period),
-        _per_robot(scenario, "REQUEST_PERIOD", lambda i: params[i].request_period),
-        _per_robot(scenario, "RESETP", lambda i: params[i].reset_period),
-        _per_robot(scenario, "HELP_INTERVAL", lambda i: params[i].help_interval),
-        _per_robot(scenario, "HELP_VALUE", lambda i: params[i].help_value),
+        *(
+            _lookup(name, "r", "(r)", [getattr(p, field) for p in params])
+            for name, field in PARAMETERS
+        ),
         _per_robot(scenario, "RCAP", lambda i: max(params[i].tau, params[i].help_interval)),
         _per_robot(
             scenario,

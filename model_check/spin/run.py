@@ -227,11 +227,13 @@ def run_pan(
     assertion = None
     for text in _ASSERTION.findall(output):
         check = _CHECK.fullmatch(text.replace(" ", ""))
-        if check is None:  # the twin's own bound (the channel's CAP): not a verdict
+        if check is None:  # the twin's own bounds (CAP, MAXSENT): a bug, never a verdict
             raise SpinFailed(f"the twin broke its own bound: assertion violated ({text})")
         assertion = int(check.group(1))
-    if "error" in output and pan.returncode not in (0, None) and not output.strip():
-        raise SpinFailed(f"pan failed: {output}")
+    cut = timed_out or interrupted or "MEMLIM bound" in output or "out of memory" in output
+    if not _NUMBER["stored"].search(output) and not cut:
+        last = output.strip().splitlines()[-1:] or [f"exit code {pan.returncode}"]
+        raise SpinFailed(f"pan ended without its report: {last[0]}")
     return PanRun(
         stored=numbers["stored"],
         matched=numbers["matched"],
