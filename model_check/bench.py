@@ -187,7 +187,7 @@ def run_bench(args: argparse.Namespace) -> int:
         file=out,
     )
     width = max([len("rung"), *(len(r.scenario.name) for r in rungs)])
-    print(_header(width), file=out, flush=True)
+    print(_header(width, args.engine != "python"), file=out, flush=True)
     try:
         # A ladder rung with at least the delay and the loss budget of a rung of its family
         # that hit the limit has at least as many states (every run of that one is a run of
@@ -218,7 +218,11 @@ def run_bench(args: argparse.Namespace) -> int:
                         largest = (row.states or 0, rung)
                 rows.append(row)
                 pair.append(row)
-                print(_format(row, width), file=out, flush=True)
+                print(
+                    _format(row, width, len(engines) > 1 or engines != ("python",)),
+                    file=out,
+                    flush=True,
+                )
             if len(pair) == 2:
                 print(_ratio(*pair), file=out, flush=True)
         print(file=out)
@@ -497,12 +501,13 @@ _COLUMNS = (  # title, width
 )
 
 
-def _header(width: int) -> str:
+def _header(width: int, engines: bool = False) -> str:
+    """The table's head; with ``engines``, a column saying which engine a row measured."""
     cells = " ".join(f"{title:>{w}}" for title, w in _COLUMNS)
-    return f"{'rung':<{width}} {'engine':6} {cells}  status"
+    return f"{'rung':<{width}} {'engine ' if engines else ''}{cells}  status"
 
 
-def _format(row: Row, width: int) -> str:
+def _format(row: Row, width: int, engines: bool = False) -> str:
     values = (
         row.robots,
         row.boxes,
@@ -519,7 +524,7 @@ def _format(row: Row, width: int) -> str:
     cells = " ".join(
         f"{'-' if v is None else v:>{w}}" for v, (_, w) in zip(values, _COLUMNS, strict=True)
     )
-    return f"{row.name:<{width}} {row.engine:6} {cells}  {row.status}"
+    return f"{row.name:<{width}} {f'{row.engine:<6} ' if engines else ''}{cells}  {row.status}"
 
 
 def _whole(x: float | None) -> int | None:

@@ -30,6 +30,7 @@ FIELDS = {
     "transitions_per_second",
     "peak_rss_mib",
     "bytes_per_state",
+    "engine",
 }
 
 

@@ -312,3 +312,27 @@ def test_a_bound_leaves_every_verdict_unknown(
     rows = json.loads(done.stdout)
     assert {r["verdict"] for r in rows} == {"unknown", "n/a"}
     assert all(bound in str(r["detail"]) for r in rows if r["verdict"] == "unknown")
+
+
+def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:
+    """A bitstate search may miss states: its violations are real (replayed through the
+    reference), and every other verdict stays unknown."""
+    two = str(SCENARIOS / "two-robots-one-heavy.yaml")
+    done = cli(
+        "check", two, "--engine", "spin", "--spin-storage", "bitstate", "--mutant",
+        "solo-heavy", "--json", "--out", str(tmp_path),
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    rows = {r["property"]: r for r in json.loads(done.stdout)}
+    assert rows.pop("heavy-box-never-moves-alone")["verdict"] == "violated"
+    assert {r["verdict"] for r in rows.values()} == {"unknown", "n/a"}
+
+
+def test_bench_both_engines_side_by_side(spin: Tools, tmp_path: Path) -> None:
+    """bench --engine both: a row per engine for each rung, the same graph, and the ratio."""
+    done = cli("bench", "--engine", "both", "--rung", "ladder-r2-b1-d1-l0", "--json")
+    assert done.returncode == 0, done.stderr
+    python, twin = json.loads(done.stdout)
+    assert (python["engine"], twin["engine"]) == ("python", "spin")
+    assert (python["states"], python["transitions"]) == (twin["states"], twin["transitions"])
+    assert "python / spin time:" in done.stderr

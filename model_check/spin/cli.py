@@ -30,6 +30,13 @@ def add_engine_argument(command: argparse.ArgumentParser) -> None:
         help="python: the reference explorer (default); spin: the Promela twin, searched by"
         " SPIN (needs spin and a C compiler)",
     )
+    command.add_argument(
+        "--spin-storage",
+        choices=("exhaustive", "bitstate"),
+        default="exhaustive",
+        help="with --engine spin: exhaustive (default), or bitstate, a bug hunt that may miss"
+        " states: what it does not find stays unknown",
+    )
 
 
 def engine_for(args: argparse.Namespace) -> Engine:
@@ -41,7 +48,7 @@ def engine_for(args: argparse.Namespace) -> Engine:
     if args.max_states is not None:
         raise NO_MAX_STATES
     renders(args.mutant or "")
-    return SpinEngine()
+    return SpinEngine(storage=args.spin_storage)
 
 
 def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

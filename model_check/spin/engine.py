@@ -38,12 +38,21 @@ from reference.model import IDLE, is_terminal
 from reference.scenario import Scenario
 
 WITNESS = CHECKS["priority-preemption-possible"]
-STORAGE = ["-DNOREDUCE", "-DCOLLAPSE"]
+STORAGE = {"exhaustive": ["-DNOREDUCE", "-DCOLLAPSE"], "bitstate": ["-DNOREDUCE", "-DBITSTATE"]}
 """Every verifier: no partial-order reduction (the twin's remote references rule it out, and
-with one tick per atomic block it would reduce nothing), and COLLAPSE, pan's exhaustive
-compression, which stores each distinct robot record, world and channel once."""
-SAFETY = ["-DSAFETY", "-DNOCLAIM", *STORAGE]
-LIVENESS = STORAGE
+with one tick per atomic block it would reduce nothing), and either COLLAPSE, pan's
+exhaustive compression, which stores each distinct robot record, world and channel once, or
+BITSTATE (supertrace): a few bits per state in a table of 2**BITSTATE_BITS, which can miss
+states, so that what it does not find is never ``holds`` (spec/spin.md section 3)."""
+
+
+def safety_flags(storage: str) -> list[str]:
+    """The safety verifier's: no never claim, no cycle detection."""
+    return ["-DSAFETY", "-DNOCLAIM", *STORAGE[storage]]
+
+
+SAFETY = safety_flags("exhaustive")
+BITSTATE_BITS = 33  # a table of 1 GiB
 SAFETY_KINDS = ("invariant", "step")
 LIVE_KINDS = ("eventually", "leads-to", "deadlock")  # no-deadlock's second half is a lasso
 DEPTHS = (1_000_000, 10_000_000)
@@ -69,9 +78,12 @@ class SpinEngine:
 
     name = "spin"
 
-    def __init__(self, optimise: str = "-O2", hash_bits: int = HASH_BITS) -> None:
+    def __init__(
+        self, optimise: str = "-O2", hash_bits: int = HASH_BITS, storage: str = "exhaustive"
+    ) -> None:
         self.optimise = optimise  # the C compiler's: -O0 compiles in a third of the time
         self.hash_bits = hash_bits
+        self.storage = storage
 
     def run(
         self,
@@ -85,7 +97,8 @@ class SpinEngine:
         chain = tools()
         with tempfile.TemporaryDirectory(prefix="help-alliance-spin-") as folder:
             build = Build(scenario, Path(folder), chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
+            bits = BITSTATE_BITS if self.storage == "bitstate" else self.hash_bits
+            return _Search(scenario, properties, bounds, build, bits, progress, self.storage).run()
 
 
 class _Search:
@@ -97,6 +110,7 @@ class _Search:
         build: Build,
         hash_bits: int,
         progress: Progress | None,
+        storage: str,
     ) -> None:
         self.scenario = scenario
         self.hash_bits = hash_bits
@@ -113,6 +127,7 @@ class _Search:
             self.depths = [1 + bounds.max_depth * build.twin.steps]
         self.found: dict[str, Verdict] = {}
         self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
+        self.storage = storage
 
     def _left(self) -> float | None:
         if self.bounds.max_seconds is None:
@@ -149,6 +164,8 @@ class _Search:
         verdicts = []
         for p in self.properties:
             stopped = self.stopped.get(p.name, graph.stopped)
+            if stopped is None and self.storage == "bitstate":
+                stopped = f"bitstate (not exhaustive, hash factor {graph.hash_factor:.0f})"
             if not p.applies(sc):
                 verdicts.append(Verdict(p, Status.NOT_APPLICABLE, f"assumption: {p.assumption}"))
             elif p.name in self.found:
@@ -165,13 +182,18 @@ class _Search:
             graph.memory_mib,
         )
         cut = [s for s in (graph.stopped, *self.stopped.values()) if s is not None]
+        if self.storage == "bitstate":
+            cut.append("bitstate")
         return Findings("spin", tuple(verdicts), stats, cut[0] if cut else None)
+
+    def _safety_verifier(self) -> Path:
+        return self.build.verifier([*safety_flags(self.storage), *self.memory])
 
     def _safety(self, active: list[Property], more: bool) -> PanRun:
         """Runs of the safety verifier until one finds nothing: the graph's run. Once every
         safety property is violated and ``more`` (other runs) does not need the graph's
         counts, the last run stands, ``decided``, as the Python explorer stops."""
-        verifier = self.build.verifier([*SAFETY, *self.memory])
+        verifier = self._safety_verifier()
         checks = {CHECKS[p.name]: p for p in active if p.kind in SAFETY_KINDS}
         deadlock = next((p for p in active if p.kind == "deadlock"), None)
         while True:
@@ -196,7 +218,7 @@ class _Search:
                 return dataclasses.replace(result, decided=True)
 
     def _witness(self, prop: Property, states: int) -> None:
-        verifier = self.build.verifier([*SAFETY, *self.memory])
+        verifier = self._safety_verifier()
         result = self._pan(verifier, ["-E"], 1 << WITNESS)
         self.stopped[prop.name] = result.stopped
         if result.assertion == WITNESS:
@@ -209,7 +231,7 @@ class _Search:
 
     def _liveness(self, live: list[Property]) -> None:
         """Runs of the verifier with the never claim (-a) until one finds no lasso."""
-        verifier = self.build.verifier([*LIVENESS, *self.memory])
+        verifier = self.build.verifier([*STORAGE[self.storage], *self.memory])
         checks = {CHECKS[p.name]: p for p in live if p.name not in self.found}
         while checks:
             mask = sum(1 << n for n in checks)

@@ -110,6 +110,7 @@ class PanRun:
     seconds: float
     memory_mib: float  # pan's "total actual memory usage"
     states_mib: float  # pan's "actual memory usage for states": the state store alone
+    hash_factor: float  # bitstate: table bits per state (pan: best if > 100); else 0
     assertion: int | None  # n of the twin's "viol != n" that failed
     invalid_end: bool  # a state that is not terminal has no successor
     acceptance: bool  # an acceptance cycle (with -a)
@@ -143,6 +144,7 @@ _NUMBER = {
     "depth": re.compile(r"depth reached (\d+)"),
 }
 _MEMORY = re.compile(r"^\s*([\d.]+)\s+total actual memory usage", re.M)
+_FACTOR = re.compile(r"hash factor: ([\d.e+]+)")
 _STORE = re.compile(r"^\s*([\d.]+)\s+actual memory usage for states", re.M)
 _ASSERTION = re.compile(r"assertion violated \((.*?)\)")
 _CHECK = re.compile(r"viol!=(\d+)")
@@ -242,6 +244,7 @@ def run_pan(
         seconds=seconds,
         memory_mib=float(memory.group(1)) if memory else 0.0,
         states_mib=float(store.group(1)) if store else 0.0,
+        hash_factor=float(factor.group(1)) if (factor := _FACTOR.search(output)) else 0.0,
         assertion=assertion,
         invalid_end=re.search(r"^pan:\d+: invalid end state", output, re.M) is not None,
         acceptance=re.search(r"^pan:\d+: acceptance cycle", output, re.M) is not None,
