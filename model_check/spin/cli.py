@@ -13,8 +13,8 @@ from pathlib import Path
 
 from model_check.bfs.check import PythonEngine
 from model_check.engine import Engine
-from model_check.spin.engine import SpinBoundError, SpinEngine
-from model_check.spin.generate import UNSUPPORTED_MUTANTS, TwinError, render
+from model_check.spin.engine import NO_MAX_STATES, SpinEngine
+from model_check.spin.generate import TwinError, render, renders
 from model_check.spin.run import tools
 from reference.model import MUTANTS
 from reference.scenario_yaml import load_scenario
@@ -30,6 +30,13 @@ def add_engine_argument(command: argparse.ArgumentParser) -> None:
         help="python: the reference explorer (default); spin: the Promela twin, searched by"
         " SPIN (needs spin and a C compiler)",
     )
+    command.add_argument(
+        "--spin-storage",
+        choices=("exhaustive", "bitstate"),
+        default="exhaustive",
+        help="with --engine spin: exhaustive (default), or bitstate, a bug hunt that may miss"
+        " states: what it does not find stays unknown",
+    )
 
 
 def engine_for(args: argparse.Namespace) -> Engine:
@@ -39,16 +46,9 @@ def engine_for(args: argparse.Namespace) -> Engine:
         return PythonEngine()
     tools()
     if args.max_states is not None:
-        raise SpinBoundError(
-            "--max-states: pan has no bound on states; with --engine spin bound the search"
-            " with --max-memory, --max-seconds or --max-depth"
-        )
-    if args.mutant in UNSUPPORTED_MUTANTS:
-        raise TwinError(
-            f"--mutant {args.mutant}: the Promela twin does not render it:"
-            f" {UNSUPPORTED_MUTANTS[args.mutant]} (use --engine python)"
-        )
-    return SpinEngine()
+        raise NO_MAX_STATES
+    renders(args.mutant or "")
+    return SpinEngine(storage=args.spin_storage)
 
 
 def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

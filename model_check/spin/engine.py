@@ -8,7 +8,7 @@ One scenario is one build (the twin, ``spin -a``, two verifiers) and several run
   successor) is pan's invalid end state. pan stops at the first error; its trail comes back
   through the reference (``trail.follow``), that check is switched off (HA_CHECK) and pan
   runs again, until a run finds nothing. That run's counts are the graph's: ``stored - 1``
-  states (SPIN also stores the state before the initial state's d_step) and
+  states (pan also stores the state before the initial atomic block) and
   ``stored + matched - 2`` transitions, the Python explorer's ``transitions``.
 - the witness (priority-preemption-possible): a run that asserts it never happens, so that
   its "violation" is the witness.
@@ -38,17 +38,23 @@ from reference.model import IDLE, is_terminal
 from reference.scenario import Scenario
 
 WITNESS = CHECKS["priority-preemption-possible"]
-STORAGE = ["-DNOREDUCE", "-DCOLLAPSE"]
+STORAGE = {"exhaustive": ["-DNOREDUCE", "-DCOLLAPSE"], "bitstate": ["-DNOREDUCE", "-DBITSTATE"]}
 """Every verifier: no partial-order reduction (the twin's remote references rule it out, and
-with one tick per atomic block it would reduce nothing), and COLLAPSE, pan's exhaustive
-compression, which stores each distinct robot record, world and channel once."""
-SAFETY = ["-DSAFETY", "-DNOCLAIM", *STORAGE]
-LIVENESS = STORAGE
+with one tick per atomic block it would reduce nothing), and either COLLAPSE, pan's
+exhaustive compression, which stores each distinct robot record, world and channel once, or
+BITSTATE (supertrace): a few bits per state in a table of 2**BITSTATE_BITS, which can miss
+states, so that what it does not find is never ``holds`` (spec/spin.md section 3)."""
+
+
+def safety_flags(storage: str) -> list[str]:
+    """The safety verifier's: no never claim, no cycle detection."""
+    return ["-DSAFETY", "-DNOCLAIM", *STORAGE[storage]]
+
+
+SAFETY = safety_flags("exhaustive")
+BITSTATE_BITS = 33  # a table of 1 GiB
 SAFETY_KINDS = ("invariant", "step")
 LIVE_KINDS = ("eventually", "leads-to", "recurrence")
-STEPS_PER_TICK = 64
-"""pan's depth counts steps, several per tick (the guard, one per item of the choice, the
-d_step): --max-depth N ticks becomes -m of N times this, so at least N ticks fit."""
 DEPTHS = (1_000_000, 10_000_000)
 """pan's -m without --max-depth, tried in turn: its stack takes about 50 bytes a step, all of
 it at start. A search deeper than the last is cut: truncated, and its verdicts unknown."""
@@ -61,17 +67,23 @@ class SpinBoundError(InputError):
     """A bound pan has no counterpart for (exit 2)."""
 
 
+NO_MAX_STATES = SpinBoundError(
+    "--max-states: pan has no bound on states; with --engine spin bound the search with"
+    " --max-memory, --max-seconds or --max-depth"
+)
+
+
 class SpinEngine:
     """The Promela twin of the scenario, searched by SPIN's pan (exhaustive storage)."""
 
     name = "spin"
 
     def __init__(
-        self, folder: Path | None = None, optimise: str = "-O2", hash_bits: int = HASH_BITS
+        self, optimise: str = "-O2", hash_bits: int = HASH_BITS, storage: str = "exhaustive"
     ) -> None:
-        self.folder = folder  # where to build (kept afterwards); None: a temporary folder
         self.optimise = optimise  # the C compiler's: -O0 compiles in a third of the time
         self.hash_bits = hash_bits
+        self.storage = storage
 
     def run(
         self,
@@ -81,18 +93,12 @@ class SpinEngine:
         progress: Progress | None = None,
     ) -> Findings:
         if bounds.max_states is not None:
-            raise SpinBoundError(
-                "--max-states: pan has no bound on states; with --engine spin bound the"
-                " search with --max-memory, --max-seconds or --max-depth"
-            )
+            raise NO_MAX_STATES
         chain = tools()
-        if self.folder is not None:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            build = Build(scenario, self.folder, chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
         with tempfile.TemporaryDirectory(prefix="help-alliance-spin-") as folder:
             build = Build(scenario, Path(folder), chain, self.optimise)
-            return _Search(scenario, properties, bounds, build, self.hash_bits, progress).run()
+            bits = BITSTATE_BITS if self.storage == "bitstate" else self.hash_bits
+            return _Search(scenario, properties, bounds, build, bits, progress, self.storage).run()
 
 
 class _Search:
@@ -104,6 +110,7 @@ class _Search:
         build: Build,
         hash_bits: int,
         progress: Progress | None,
+        storage: str,
     ) -> None:
         self.scenario = scenario
         self.hash_bits = hash_bits
@@ -116,9 +123,11 @@ class _Search:
         if bounds.max_depth is None:
             self.depths = list(DEPTHS)
         else:
-            self.depths = [1 + bounds.max_depth * STEPS_PER_TICK]
+            # pan's depth counts steps, several per tick: at least N ticks fit
+            self.depths = [1 + bounds.max_depth * build.twin.steps]
         self.found: dict[str, Verdict] = {}
         self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
+        self.storage = storage
 
     def _left(self) -> float | None:
         if self.bounds.max_seconds is None:
@@ -147,13 +156,16 @@ class _Search:
         live = [p for p in active if p.kind in LIVE_KINDS]
         graph = self._safety(active, witness is not None or bool(live))
         states = max(0, graph.stored - 1)
-        if witness is not None:
+        # A graph cut by a bound (or Ctrl-C) leaves the other runs nothing to decide in time.
+        if witness is not None and graph.stopped is None:
             self._witness(witness, states)
-        if live:
+        if live and graph.stopped is None:
             self._liveness(live)
         verdicts = []
         for p in self.properties:
             stopped = self.stopped.get(p.name, graph.stopped)
+            if stopped is None and self.storage == "bitstate":
+                stopped = f"bitstate (not exhaustive, hash factor {graph.hash_factor:.0f})"
             if not p.applies(sc):
                 verdicts.append(Verdict(p, Status.NOT_APPLICABLE, f"assumption: {p.assumption}"))
             elif p.name in self.found:
@@ -170,13 +182,18 @@ class _Search:
             graph.memory_mib,
         )
         cut = [s for s in (graph.stopped, *self.stopped.values()) if s is not None]
+        if self.storage == "bitstate":
+            cut.append("bitstate")
         return Findings("spin", tuple(verdicts), stats, cut[0] if cut else None)
+
+    def _safety_verifier(self) -> Path:
+        return self.build.verifier([*safety_flags(self.storage), *self.memory])
 
     def _safety(self, active: list[Property], more: bool) -> PanRun:
         """Runs of the safety verifier until one finds nothing: the graph's run. Once every
         safety property is violated and ``more`` (other runs) does not need the graph's
         counts, the last run stands, ``decided``, as the Python explorer stops."""
-        verifier = self.build.verifier([*SAFETY, *self.memory])
+        verifier = self._safety_verifier()
         checks = {CHECKS[p.name]: p for p in active if p.kind in SAFETY_KINDS}
         deadlock = next((p for p in active if p.kind == "deadlock"), None)
         while True:
@@ -201,7 +218,7 @@ class _Search:
                 return dataclasses.replace(result, decided=True)
 
     def _witness(self, prop: Property, states: int) -> None:
-        verifier = self.build.verifier([*SAFETY, *self.memory])
+        verifier = self._safety_verifier()
         result = self._pan(verifier, ["-E"], 1 << WITNESS)
         self.stopped[prop.name] = result.stopped
         if result.assertion == WITNESS:
@@ -214,7 +231,7 @@ class _Search:
 
     def _liveness(self, live: list[Property]) -> None:
         """Runs of the verifier with the never claim (-a) until one finds no lasso."""
-        verifier = self.build.verifier([*LIVENESS, *self.memory])
+        verifier = self.build.verifier([*STORAGE[self.storage], *self.memory])
         checks = {CHECKS[p.name]: p for p in live if p.name not in self.found}
         while checks:
             mask = sum(1 << n for n in checks)
