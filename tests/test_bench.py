@@ -51,9 +51,8 @@ def test_bench_prints_a_table_row_per_rung(capsys: pytest.CaptureFixture[str]) -
     assert run_bench(bench_args(*SMALL)) == 0
     lines = capsys.readouterr().out.splitlines()
     header = next(i for i, line in enumerate(lines) if line.startswith("rung "))
-    assert lines[header].split()[:8] == [
+    assert lines[header].split()[:7] == [
         "rung",
-        "engine",
         "robots",
         "boxes",
         "delay",
@@ -64,9 +63,8 @@ def test_bench_prints_a_table_row_per_rung(capsys: pytest.CaptureFixture[str]) -
     rows = [line.split() for line in lines[header + 1 : header + 3]]
     assert [r[0] for r in rows] == ["ladder-r2-b1-d0-l0", "ladder-r2-b1-d0-l1"]
     for r in rows:
-        assert r[1] == "python"
+        assert int(r[5]) > 0
         assert int(r[6]) > 0
-        assert int(r[7]) > 0
         assert r[-1] == "exhaustive"
     assert not any(line.startswith("ladder-") for line in lines[header + 3 :])
     assert sum(line.startswith("target ") for line in lines) == 3
