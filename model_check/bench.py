@@ -344,9 +344,13 @@ def _measure_engine(engine: str, rung: Rung, seconds: float) -> Row:
 
 
 def _ratio(python: Row, spin: Row) -> str:
-    """How many times sooner SPIN was: at least that much when Python hit the limit first."""
-    if python.seconds is None or not spin.seconds:
+    """How many times sooner SPIN was (at least that, when Python hit the limit first); when
+    neither finished, how many times the transitions per second."""
+    if not (python.seconds and spin.seconds):
         return "  python / spin time: -"
+    if spin.status != EXHAUSTIVE:
+        rate = (spin.transitions_per_second or 0.0) / (python.transitions_per_second or 1.0)
+        return f"  neither finished: spin ran {rate:.1f}x the transitions per second"
     ratio = python.seconds / spin.seconds
     bound = "" if python.status == EXHAUSTIVE else " at least (python did not finish)"
     return f"  python / spin time: {ratio:.1f}x{bound}"

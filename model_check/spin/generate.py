@@ -185,7 +185,7 @@ def _defines(scenario: Scenario) -> tuple[list[str], int, int]:
     too_many = [
         (what, have, most)
         for what, have, most in (
-            ("robots", n, _BYTE - 1),
+            ("robots", n, 30),  # found_pick is a bit mask in one int
             ("faults", len(faults), 30),
             ("loss_budget", ch.loss_budget, _BYTE),
             ("clock cap", clock_cap(scenario), _BYTE),
