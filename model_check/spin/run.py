@@ -119,6 +119,7 @@ class PanRun:
     timed_out: bool
     interrupted: bool
     output: str
+    incomplete: bool = False  # pan's "Search not completed", whatever the reason
     decided: bool = False  # stopped at an error once nothing was left to judge
 
     @property
@@ -134,6 +135,8 @@ class PanRun:
             return "max-memory"
         if self.truncated:
             return "max-depth"
+        if self.incomplete:  # pan stopped for a reason not named above (a signal from outside)
+            return "interrupted"
         return None
 
 
@@ -253,6 +256,7 @@ def run_pan(
         timed_out=timed_out,
         interrupted=interrupted,
         output=output,
+        incomplete="Search not completed" in output,
     )
 
 
