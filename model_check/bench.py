@@ -50,7 +50,6 @@ from reference.scenario_yaml import load_scenario
 T = TypeVar("T")
 
 
-TARGET_RATE = 50_000  # distinct states per second on the larger rungs
 TARGET_BYTES = 200  # bytes of resident memory per stored state
 TARGET_STATES = 10_000_000  # states of one exhaustive rung
 LARGE = 100_000  # states from which a rung counts as larger: start-up no longer dominates it
@@ -137,8 +136,8 @@ def run_bench(args: argparse.Namespace) -> int:
         file=out,
     )
     print(
-        f"targets: >= {TARGET_RATE} distinct states/s on the larger rungs (>= {LARGE} states),"
-        f" <= {TARGET_BYTES} bytes per stored state, a {TARGET_STATES}-state rung finished",
+        f"targets: <= {TARGET_BYTES} bytes per stored state on the larger rungs (>= {LARGE}"
+        f" states), a {TARGET_STATES}-state rung finished",
         file=out,
     )
     width = max([len("rung"), *(len(r.scenario.name) for r in rungs)])
@@ -299,9 +298,13 @@ def _measure_engine(engine: str, rung: Rung, seconds: float) -> Row:
 
 
 def _ratio(python: Row, spin: Row) -> str:
-    """How many times sooner SPIN was: at least that much when Python hit the limit first."""
-    if python.seconds is None or not spin.seconds:
+    """How many times sooner SPIN was (at least that, when Python hit the limit first); when
+    neither finished, how many times the transitions per second."""
+    if not (python.seconds and spin.seconds):
         return "  python / spin time: -"
+    if spin.status != EXHAUSTIVE:
+        rate = (spin.transitions_per_second or 0.0) / (python.transitions_per_second or 1.0)
+        return f"  neither finished: spin ran {rate:.1f}x the transitions per second"
     ratio = python.seconds / spin.seconds
     bound = "" if python.status == EXHAUSTIVE else " at least (python did not finish)"
     return f"  python / spin time: {ratio:.1f}x{bound}"
@@ -504,17 +507,12 @@ def _targets(rows: list[Row]) -> list[str]:
     large = [r for r in rows if (r.states or 0) >= LARGE]
     lines = []
     if large:
+        # Measured, not a target: issue 13 withdrew the 50,000 states/s target (SPIN brings speed).
         rates = [r.states_per_second or 0.0 for r in large]
         best = max(large, key=lambda r: r.states_per_second or 0.0)
-        median = statistics.median(rates)
-        verdict = _reached(median >= TARGET_RATE)
         lines.append(
-            f"target >= {TARGET_RATE} states/s on the larger rungs: {verdict}"
-            f" (median {median:.0f} over {len(large)} rungs, best {max(rates):.0f} on {best.name})"
-        )
-    else:
-        lines.append(
-            f"target >= {TARGET_RATE} states/s: not reached (no rung got to {LARGE} states)"
+            f"speed on the larger rungs: median {statistics.median(rates):.0f} states/s over"
+            f" {len(large)} rungs, best {max(rates):.0f} on {best.name} (no target)"
         )
     sizes = [(r.bytes_per_state, r.name) for r in large if r.bytes_per_state is not None]
     if sizes:
