@@ -67,7 +67,9 @@ def test_bench_prints_a_table_row_per_rung(capsys: pytest.CaptureFixture[str]) -
         assert int(r[6]) > 0
         assert r[-1] == "exhaustive"
     assert not any(line.startswith("ladder-") for line in lines[header + 3 :])
-    assert sum(line.startswith("target ") for line in lines) == 3
+    # two targets (bytes per state, the ten-million-state rung); speed has none since issue 13
+    assert sum(line.startswith("target ") for line in lines) == 2
+    assert not any("states/s" in line for line in lines if line.startswith("target "))
     assert any("same cyclic nodes: yes" in line for line in lines)
 
 
