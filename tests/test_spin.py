@@ -331,7 +331,16 @@ def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:
 
 def test_bench_both_engines_side_by_side(spin: Tools, tmp_path: Path) -> None:
     """bench --engine both: a row per engine for each rung, the same graph, and the ratio."""
-    done = cli("bench", "--engine", "both", "--rung", "ladder-r2-b1-d1-l0", "--json")
+    done = cli(
+        "bench",
+        "--engine",
+        "both",
+        "--rung",
+        "ladder-r2-b1-d1-l0",
+        "--rung-seconds",
+        "600",
+        "--json",
+    )
     assert done.returncode == 0, done.stderr
     python, twin = json.loads(done.stdout)
     assert (python["engine"], twin["engine"]) == ("python", "spin")
