@@ -1,4 +1,4 @@
-"""``help-alliance bench``: how fast and how far the explorer gets, against the issue's targets.
+"""``help-alliance bench``: how fast and how far the explorer gets, against its targets.
 
 Each configuration ("rung") is explored once with a time limit and reported as one row:
 distinct states, transitions, rates, peak resident memory and that peak above what the
@@ -6,7 +6,8 @@ process held before the rung, per stored state (graph, visited set and queue tog
 rungs are the standard scenarios, then a ladder of scenarios built in code from small to
 large, so the table shows where the explorer stops keeping up. The run ends with a
 comparison of the project's Tarjan (``liveness.cyclic_nodes``) with networkx on the largest
-exhaustive graph of at most a million states, and one verdict line per target.
+exhaustive graph of at most a million states, and one verdict line per target (TARGET_*,
+SPIN_*: bytes per stored state; a ten-million-state rung finished).
 
 Each rung runs in a process of its own, forked from this one, so the memory a rung adds is
 its own. The explorer samples its resident size every 1024 steps, so the peak is the
@@ -53,6 +54,9 @@ T = TypeVar("T")
 TARGET_BYTES = 200  # bytes of resident memory per stored state
 TARGET_STATES = 10_000_000  # states of one exhaustive rung
 LARGE = 100_000  # states from which a rung counts as larger: start-up no longer dominates it
+PER_STATE_FROM = 10_000
+"""States from which a Python rung's B/state is given: below, the growth of the process is
+its start-up allocations (tens of kilobytes a state on the smallest rungs), not its states."""
 
 LADDER_ROBOTS = range(2, 5)
 LADDER_BOXES = range(1, 5)
@@ -135,9 +139,11 @@ def run_bench(args: argparse.Namespace) -> int:
         f" {args.rung_seconds:g} s per rung; the model {model_build()}",
         file=out,
     )
+    ladder = any(r.kind == "ladder" for r in rungs)
     print(
         f"targets: <= {TARGET_BYTES} bytes per stored state on the larger rungs (>= {LARGE}"
-        f" states), a {TARGET_STATES}-state rung finished",
+        f" states){f', a {TARGET_STATES}-state rung finished' if ladder else ''}"
+        "; columns: see --help",
         file=out,
     )
     width = max([len("rung"), *(len(r.scenario.name) for r in rungs)])
@@ -375,9 +381,10 @@ def _measure(rung: Rung, seconds: float) -> Row:
         status = graph.stopped or EXHAUSTIVE
     peak = max(graph.peak_rss_mib, rss_mib())
     grown = (peak - before) * 2**20
-    # len(succ), not graph.transitions: the alarm can end a run inside an expansion, whose
-    # successors count among the states, and so among the transitions too.
-    transitions = len(graph.succ)
+    # graph.transitions, not len(succ): a rung cut inside an expansion keeps that expansion's
+    # successors among its states but not among its edges; on four-robots-two-heavy-lossy one
+    # state has more successors than a 10 s rung can step, and len(succ) said 3.
+    transitions = graph.transitions
     return replace(
         _row(rung, status),
         states=graph.states,
@@ -386,7 +393,9 @@ def _measure(rung: Rung, seconds: float) -> Row:
         states_per_second=graph.states / elapsed,
         transitions_per_second=transitions / elapsed,
         peak_rss_mib=peak,
-        bytes_per_state=grown / graph.states if grown > 0 else None,
+        bytes_per_state=grown / graph.states
+        if grown > 0 and graph.states >= PER_STATE_FROM
+        else None,
     )
 
 
@@ -503,7 +512,8 @@ def _finish(rows: list[Row], as_json: bool, out: TextIO) -> None:
 
 
 def _targets(rows: list[Row]) -> list[str]:
-    """One line per target of the issue: reached or not, with the measured numbers."""
+    """One line per target: reached or not, with the measured numbers. The ten-million-state
+    target is judged only over ladder rungs, the only ones that large."""
     large = [r for r in rows if (r.states or 0) >= LARGE]
     lines = []
     if large:
@@ -527,6 +537,8 @@ def _targets(rows: list[Row]) -> list[str]:
             f"target <= {TARGET_BYTES} bytes per stored state: not reached"
             f" (no rung got to {LARGE} states)"
         )
+    if not any(r.kind == "ladder" for r in rows):
+        return lines  # no rung of the standard set comes near ten million states
     finished = [r for r in rows if r.status == EXHAUSTIVE]
     explored = [r for r in rows if r.states is not None]
     text = f"target a {TARGET_STATES}-state rung finished: "
@@ -549,7 +561,7 @@ SPIN_SECONDS = 300  # for the ten-million-state rung
 
 
 def _spin_targets(python: list[Row], spin: list[Row]) -> list[str]:
-    """The issue's SPIN targets: on the rungs Python does not finish, a verdict ten times
+    """SPIN's targets: on the rungs Python does not finish, a verdict ten times
     sooner; at most 64 bytes per state; the ten-million-state rung in five minutes."""
     by_name = {r.name: r for r in python}
     larger = [

@@ -140,3 +140,26 @@ def test_a_rung_whose_process_dies_is_a_failed_row(
     (row,) = json.loads(capsys.readouterr().out)
     assert row["status"] == "failed: its process ended with exit code 3"
     assert row["states"] is None
+
+
+def test_a_standard_only_bench_judges_no_ladder_target(capsys: pytest.CaptureFixture[str]) -> None:
+    """No standard scenario comes near ten million states: with --only standard there is no
+    line for that target, and a 45-state rung shows no bytes per state (start-up is all of it)."""
+    assert run_bench(bench_args("--only", "standard", "--rung", "two-robots-one-heavy")) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert not any("10000000" in line for line in lines)
+    row = next(line.split() for line in lines if line.startswith("two-robots-one-heavy "))
+    assert row[-2:] == ["-", "exhaustive"]
+
+
+def test_a_rung_cut_inside_an_expansion_counts_its_transitions(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Every state but the first is found by a transition, so a rung cut by its time limit,
+    even inside one state's expansion (four-robots-two-heavy-lossy's fourth state has more
+    successors than two seconds step), has at least states - 1 transitions."""
+    args = bench_args("--rung", "four-robots-two-heavy-lossy", "--rung-seconds", "2", "--json")
+    assert run_bench(args) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["status"] == "max-seconds"
+    assert row["transitions"] >= row["states"] - 1 > 0

@@ -16,7 +16,14 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help="time the explorer on standard and generated scenarios",
         description="Explore the standard scenarios and a ladder of generated ones, each with a "
         "time limit; print states, rates and memory per rung, an SCC timing comparison "
-        "and the issue's targets as reached or not.",
+        "and its targets as reached or not: at most 200 bytes per stored state on the "
+        "rungs of 100,000 states or more, a ten-million-state rung finished (with --engine "
+        "spin or both: SPIN ten times sooner, 64 bytes per state, that rung in 5 minutes).",
+        epilog="columns: robots, boxes, delay (d_max), loss (budget) of the rung's scenario; "
+        "states and transitions found; seconds of wall clock (for spin including spin -a and "
+        "the C compiler); states/s and trans/s; peak MiB, the resident peak; B/state, the "
+        "rung's growth in resident memory per state (python, given from 10,000 states) or "
+        "pan's state store per state (spin); status: exhaustive, or the bound that ended it.",
     )
     bench.add_argument(
         "--rung-seconds",
