@@ -7,6 +7,7 @@ import sys
 
 from model_check import commands, render
 from model_check.cli.arguments import Parser, add_bounds, positive
+from model_check.cli.report import reports_beside
 from model_check.engine import Stats
 from model_check.properties import CATALOGUE
 from model_check.report import check_exit_code
@@ -30,6 +31,9 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument("--progress", action="store_true", help="report progress on stderr")
     chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
+    chk.add_argument(
+        "--report", action="store_true", help="write an HTML report beside each counterexample"
+    )
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
     spin_cli.add_engine_argument(chk)
@@ -56,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
         # Files first: a standard output that fails (a full disk) loses no counterexample.
         report = commands.check_scenario(engine, file, scenario, props, bounds, out, watch)
         reports.append(report)
+        if args.report:
+            reports_beside(report)
         if not args.json:
             _show(render.check_text(report, args.quiet))
     print(

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from model_check.cli.arguments import Parser
+from model_check.report import CheckReport
 from model_check.trace_report import read_page, render
 from reference.io import write_text
 
@@ -40,6 +41,13 @@ def write_report(trace: str, out: str | Path | None = None, scenario: str | None
     target = Path(out) if out is not None else page_path(trace)
     write_text(target, render(read_page(trace, scenario)))
     return target
+
+
+def reports_beside(report: CheckReport) -> None:
+    """``check --report``: a page beside each counterexample ``check`` wrote."""
+    for judged in report.judged:
+        if judged.written is not None:
+            write_report(str(judged.written.path))
 
 
 def run(args: argparse.Namespace) -> int:
