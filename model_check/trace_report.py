@@ -304,7 +304,7 @@ def chart(page: Page) -> str:
         f' viewBox="0 0 {width} {height:.0f}" role="img" aria-label="message sequence chart">',
         "<defs>",
     ]
-    for kind, colour in KIND_COLOURS.items():
+    for kind, colour in [*KIND_COLOURS.items(), ("culprit", "#b00")]:
         out.append(
             f'<marker id="head-{kind}" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7"'
             f' markerHeight="7" orient="auto-start-reverse"><path d="M0,0L10,5L0,10z"'
@@ -333,7 +333,7 @@ def chart(page: Page) -> str:
     if page.breach is not None and page.breach.tick is not None:
         yb = _y(page.breach.tick)
         out.append(
-            f'<line class="breach" x1="4" x2="{width - 4}" y1="{yb:.0f}" y2="{yb:.0f}"'
+            f'<line class="breach" x1="{LEFT - 60}" x2="{width - 4}" y1="{yb:.0f}" y2="{yb:.0f}"'
             ' stroke="#b00" stroke-width="2"/>'
             f'<text x="{width - 8}" y="{yb - 4:.0f}" font-size="12" fill="#b00"'
             f' text-anchor="end">breaks here</text>'
@@ -359,6 +359,8 @@ def chart(page: Page) -> str:
             )
     for d in deliveries(page):
         out.append(_arrow(page, d))
+    if page.loop is None:  # in a lasso, what is in flight at the end is delivered in the loop
+        out.extend(_in_flight(page))
     out.append("</svg>")
     legend = " ".join(
         f'<span style="color:{c}">&#9632; {k}</span>' for k, c in KIND_COLOURS.items()
@@ -368,7 +370,8 @@ def chart(page: Page) -> str:
     )
     return (
         f'<p class="small">Time runs down, one row a tick. Arrows: a copy from its broadcast to'
-        f" its delivery (+delay in ticks); a dashed arrow ending in &#215; is a copy lost."
+        f" its delivery (+delay in ticks); dashed, ending in &#215;: a copy lost; dotted: a"
+        " copy still in flight at the end; red: the culprits' message."
         f" Messages: {legend}<br>Phases (bands on each lifeline): {bands}</p>" + "\n".join(out)
     )
 
@@ -406,30 +409,65 @@ def _bands(page: Page, i: int) -> Iterator[str]:
         start = t
 
 
+def _culprit(page: Page, receiver: int, msg: Message, sent: int, tick: int) -> bool:
+    """The copy is one the culprits name: their message (to their receiver, if named), in
+    flight or arriving at the breaking tick."""
+    b = page.breach
+    if b is None or b.tick is None:
+        return False
+    return any(m == msg and r in (-1, receiver) and sent <= b.tick <= tick for r, m in b.messages)
+
+
+def _in_flight(page: Page) -> Iterator[str]:
+    """The copies still in flight in the last state: dotted, from their broadcast, part way."""
+    sc, t = page.scenario, page.last
+    for c in page.states[t].channel:
+        sent = t - c.age
+        x0, y0 = _x(c.msg.sender), _y(sent)
+        x1, y1 = x0 + (_x(c.receiver) - x0) * 0.4, _y(t + 0.5)
+        kind = MESSAGE_KINDS[c.msg.kind]
+        strong = _culprit(page, c.receiver, c.msg, sent, t)
+        title = (
+            f"t={sent}: {describe_message(sc, c.msg)} to {sc.robots[c.receiver].name}, in flight"
+        )
+        yield (
+            f'<g class="in-flight{" culprit" if strong else ""}" data-kind="{kind}">'
+            f"<title>{e(title)}</title>"
+            f'<line x1="{x0:.0f}" y1="{y0:.0f}" x2="{x1:.0f}" y2="{y1:.0f}"'
+            f' stroke="{"#b00" if strong else KIND_COLOURS[kind]}"'
+            f' stroke-width="{3 if strong else 1.2}" stroke-dasharray="2 3"/>'
+            "</g>"
+        )
+
+
 def _arrow(page: Page, d: Delivery) -> str:
     sc = page.scenario
     kind = MESSAGE_KINDS[d.msg.kind]
-    colour = KIND_COLOURS[kind]
+    strong = _culprit(page, d.receiver, d.msg, d.sent, d.tick)
+    colour = "#b00" if strong else KIND_COLOURS[kind]
     x0, y0 = _x(d.msg.sender), _y(d.sent)
     x1, y1 = _x(d.receiver), _y(d.tick)
+    x1 += 7 if x0 > x1 else -7  # the head at the band's edge, not under it
     delay = d.tick - d.sent
     what = f"{describe_message(sc, d.msg)} to {sc.robots[d.receiver].name}"
     title = f"t={d.sent}: {what}, " + (
         f"lost at t={d.tick}" if d.lost else f"delivered at t={d.tick} (delay {delay})"
     )
     thin = kind in ("ready", "declare")
-    weight = "1" if thin else "1.8"
+    weight = "3" if strong else "1" if thin else "1.8"
+    marker = "culprit" if strong else kind
+    culprit = " culprit" if strong else ""
     if d.lost:
         xm, ym = x0 + (x1 - x0) * 0.6, y0 + (y1 - y0) * 0.6
         return (
-            f'<g class="loss" data-kind="{kind}"><title>{e(title)}</title>'
+            f'<g class="loss{culprit}" data-kind="{kind}"><title>{e(title)}</title>'
             f'<line x1="{x0:.0f}" y1="{y0:.0f}" x2="{xm:.0f}" y2="{ym:.0f}" stroke="{colour}"'
             f' stroke-width="{weight}" stroke-dasharray="4 3"/>'
             f'<text x="{xm:.0f}" y="{ym + 5:.0f}" font-size="16" fill="#b00"'
             ' text-anchor="middle">&#215;</text></g>'
         )
     label = ""
-    if not thin:
+    if not thin or strong:
         # Near the receiver's end: arrows leave one sender together and part on the way.
         lx, ly = x0 + (x1 - x0) * 0.7, y0 + (y1 - y0) * 0.7 - 3
         label = (
@@ -438,11 +476,12 @@ def _arrow(page: Page, d: Delivery) -> str:
             f"{e(kind)} +{delay}</text>"
         )
     return (
-        f'<g class="delivery" data-kind="{kind}" data-from="{e(sc.robots[d.msg.sender].name)}"'
+        f'<g class="delivery{culprit}" data-kind="{kind}"'
+        f' data-from="{e(sc.robots[d.msg.sender].name)}"'
         f' data-to="{e(sc.robots[d.receiver].name)}" data-sent="{d.sent}" data-tick="{d.tick}">'
         f"<title>{e(title)}</title>"
         f'<line x1="{x0:.0f}" y1="{y0:.0f}" x2="{x1:.0f}" y2="{y1:.0f}" stroke="{colour}"'
-        f' stroke-width="{weight}" marker-end="url(#head-{kind})"/>{label}</g>'
+        f' stroke-width="{weight}" marker-end="url(#head-{marker})"/>{label}</g>'
     )
 
 
@@ -487,13 +526,14 @@ def _plot(page: Page, i: int, name: str, slots: list[int]) -> str:
     out = [
         f'<svg class="motivation" data-robot="{e(name)}" xmlns="http://www.w3.org/2000/svg"'
         f' width="{width}" height="{PLOT_H}" viewBox="0 0 {width} {PLOT_H}">',
-        f'<text x="4" y="16" font-size="14" font-weight="bold">{e(name)}</text>',
+        f'<text x="{PLOT_LEFT + PLOT_W + 24}" y="16" font-size="14" font-weight="bold">'
+        f"{e(name)}</text>",
     ]
     if page.loop is not None:
         out.append(
             f'<rect x="{px(page.loop):.0f}" y="8" width="{px(page.last) - px(page.loop):.0f}"'
             f' height="{PLOT_H - 22}" fill="#fff3c4"/>'
-            f'<text x="{px(page.last) - 4:.0f}" y="22" font-size="11" fill="#b58900"'
+            f'<text x="{px(page.last) - 4:.0f}" y="{py(0) - 6:.0f}" font-size="11" fill="#b58900"'
             f' text-anchor="end">loop, back to t={page.loop}</text>'
         )
     base = py(0)
@@ -527,7 +567,7 @@ def _plot(page: Page, i: int, name: str, slots: list[int]) -> str:
             f'<polyline class="curve" data-slot="{e(label)}" points="{points}" fill="none"'
             f' stroke="{colour}" stroke-width="1.6"/>'
         )
-        ly = 30 + n * 16
+        ly = 36 + n * 16
         out.append(
             f'<line x1="{PLOT_LEFT + PLOT_W + 24}" x2="{PLOT_LEFT + PLOT_W + 44}" y1="{ly - 4}"'
             f' y2="{ly - 4}" stroke="{colour}" stroke-width="3"/>'
