@@ -87,6 +87,11 @@ def read_page(path: str, scenario_file: str | None = None) -> Page:
     """The page of the trace at ``path``, once ``confirm`` has confirmed every step; a trace
     it rejects is a ``TraceError`` (exit 2), saying where it leaves the model."""
     scenario, data = load_trace(path, scenario_file)
+    return page_of(scenario, data, path)
+
+
+def page_of(scenario: Scenario, data: dict[str, Any], path: str) -> Page:
+    """The page of the trace ``data`` (as :func:`load_trace` reads it) of ``scenario``."""
     problems = confirm(scenario, data, path)
     if problems:
         raise TraceError(f"{path}: replay rejects it: {problems[0].message}")

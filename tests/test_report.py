@@ -15,9 +15,14 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from model_check.cli.report import page_path
-from model_check.trace_report import read_page, render
+from model_check.strategies import runs, scenarios
+from model_check.trace_report import page_of, read_page, render
+from reference.formats.itf import trace_text, trace_to_itf
+from reference.model import initial
 
 from .conftest import SCENARIO_DIR, cli
 
@@ -128,6 +133,9 @@ def test_culprits_are_the_predicates_parts() -> None:
     late = read_page("traces/two-robots-one-heavy.delivery-within-bound.late-delivery.itf.json")
     assert late.breach is not None
     assert len(late.breach.messages) == 1
+    solo = read_page("traces/two-robots-one-heavy.heavy-box-never-moves-alone.solo-heavy.itf.json")
+    assert solo.breach is not None
+    assert (solo.breach.robots, solo.breach.boxes) == ((0,), (0,))  # r0 moves b0 alone
     lasso = read_page("traces/two-robots-two-heavy.mission-completes.parker-suppression.itf.json")
     assert lasso.breach is not None
     assert lasso.breach.instances == ("the mission",)
@@ -278,3 +286,19 @@ def test_chromium_is_on_the_path_in_ci() -> None:
     """Under CI, chromium must be there (.ci/run installs it): a skip cannot hide the test."""
     if os.environ.get("CI"):
         assert shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_any_run_has_a_lifeline_per_robot_and_an_arrow_per_copy(data: st.DataObject) -> None:
+    """Section 1, over random scenarios and runs: a lifeline per robot, an arrow per copy
+    delivered, a lost arrow per copy lost, a table row per tick, and the page's parts."""
+    sc = data.draw(scenarios())
+    run = data.draw(runs(sc))
+    trace = json.loads("".join(trace_text(trace_to_itf(sc, initial(sc), run, "test"))))
+    page = parse(render(page_of(sc, trace, "generated.itf.json")))
+    assert len(page.having("g", **{"class": "lifeline"})) == sc.n
+    assert len(page.having("g", **{"class": "delivery"})) == sum(len(c.deliver) for c, _ in run)
+    assert len(page.having("g", **{"class": "loss"})) == sum(len(c.lose) for c, _ in run)
+    assert len(page.having("svg", **{"class": "motivation"})) == sc.n
+    assert len(page.having("tr")) == 2 + len(run)
