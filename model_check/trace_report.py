@@ -17,7 +17,7 @@ from typing import Any
 
 from model_check.counterexample import TraceError, confirm, load_trace, read_run
 from model_check.culprits import Breach, breach
-from model_check.properties import BY_NAME, Property
+from model_check.properties import BY_NAME, Kind, Property
 from reference.formats.itf import state_to_itf
 from reference.model import (
     IDLE,
@@ -155,6 +155,8 @@ def culprit_text(page: Page) -> str:
     if b.tick is None:
         where = f"the loop (ticks {page.loop} to {page.last})" if page.loop is not None else ""
         where = where or f"the run's end (tick {page.last})"
+        if page.prop is not None and page.prop.kind == Kind.RECURRENCE:
+            return f"{'; '.join(b.instances)}: the same in every state of {where}"
         return f"{'; '.join(b.instances)}: never reached in {where}"
     parts = []
     if b.robots:
