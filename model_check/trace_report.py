@@ -142,11 +142,6 @@ REASONS = (
 """Each factor's reason codes in words, from the reference's own namespaces."""
 
 
-def _names(scenario: Scenario, robots: Sequence[int]) -> str:
-    names = [scenario.robots[i].name for i in robots]
-    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
-
-
 def culprit_text(page: Page) -> str:
     """The culprits in one sentence: which robots, which box, which message."""
     b, sc = page.breach, page.scenario
