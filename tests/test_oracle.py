@@ -645,9 +645,20 @@ def _log_text(scenario: Scenario, events: list[tuple[int, list[Event]]], end: in
     return log_lines(model, events, end)
 
 
-def test_the_readme_example_runs(monkeypatch: pytest.MonkeyPatch) -> None:
-    """README, "For implementers": the Python example is real code."""
+def test_the_readme_example_runs(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """README, "For implementers": the Python example is real code, run from anywhere."""
     readme = (ROOT / "README.md").read_text()
     code = readme.split("```python\n")[1].split("```")[0]
-    monkeypatch.chdir(ROOT)
+    monkeypatch.chdir(tmp_path)
     exec(compile(code, "README.md", "exec"), {})
+
+
+def test_the_readme_example_log_conforms(tmp_path: Path) -> None:
+    """README, "For implementers": the example log is a whole log that conforms, as copied."""
+    readme = (ROOT / "README.md").read_text()
+    log = tmp_path / "run.jsonl"
+    log.write_text(readme.split("```json\n")[1].split("```")[0])
+    scenario = SCENARIO_DIR / "two-robots-one-heavy.yaml"
+    done = cli("conform", str(scenario), str(log))
+    assert (done.returncode, done.stderr) == (0, "")
+    assert ": conforms: 14 ticks" in done.stdout
