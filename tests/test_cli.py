@@ -39,6 +39,15 @@ def test_simulate_runs_the_default_scenario() -> None:
     assert "mission complete at tick" in done.stdout
 
 
+def test_version_names_the_installed_package() -> None:
+    """README, "Command line": --version prints the installed version (pyproject.toml), exit 0."""
+    import importlib.metadata
+
+    done = cli("--version")
+    assert (done.returncode, done.stderr) == (0, "")
+    assert done.stdout == f"help-alliance {importlib.metadata.version('help-alliance')}\n"
+
+
 @pytest.mark.parametrize("path", STANDARD, ids=[p.stem for p in STANDARD])
 def test_simulate_writes_a_valid_itf_trace(path: Path, tmp_path: Path) -> None:
     """spec/trace-format.md: vars, states with every var, #meta with index, step and choice;

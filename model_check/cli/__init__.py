@@ -13,6 +13,7 @@ scenario, a trace, a log, a flag, an output path): one line on stderr, no traceb
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import os
 import signal
 import sys
@@ -47,6 +48,12 @@ def parser() -> argparse.ArgumentParser:
     top = Parser(
         prog="help-alliance",
         description="Formal model and reference implementation of help-supporting ALLIANCE.",
+    )
+    top.add_argument(
+        "--version",
+        action="version",
+        version=f"help-alliance {importlib.metadata.version('help-alliance')}",
+        help="print the version and exit",
     )
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS.values():
