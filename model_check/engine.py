@@ -80,11 +80,70 @@ class Lasso:
 
 
 @dataclass(frozen=True)
+class Reach:
+    """How far a search cut by a bound got (spec/checking.md section 2.3): the bound and its
+    value as given (None: interrupted, or bitstate storage), the states stored, and, for a
+    breadth-first search, the depth to which it is complete (every state within that many
+    steps found and judged, every step out of a nearer one judged) and the deepest state
+    found. A depth-first search (pan) has no complete depth: both are None."""
+
+    bound: str
+    limit: float | None
+    states: int
+    complete_depth: int | None = None
+    frontier_depth: int | None = None
+
+
+SAFETY_KINDS = ("invariant", "step", "deadlock")
+"""The kinds a search cut by a bound still says something of: no violation among the states
+it judged. Liveness needs the whole graph, and a witness not found is not yet absent."""
+
+
+def limit(bounds: Bounds, bound: str) -> float | None:
+    """The value of the bound named ``bound`` (``max-seconds``), None for any other stop."""
+    value = {
+        "max-states": bounds.max_states,
+        "max-depth": bounds.max_depth,
+        "max-seconds": bounds.max_seconds,
+        "max-memory": bounds.max_memory_mib,
+    }.get(bound)
+    return None if value is None else float(value)
+
+
+@dataclass(frozen=True)
 class Verdict:
+    """A property's verdict. ``vacuous`` (on ``holds``) says what never happened in the
+    scenario, when what the property is about never does (spec/properties.md section 2);
+    ``reach`` (on ``unknown``) how far the search got; an ``n/a``'s detail is its reason."""
+
     prop: Property
     status: Status
     detail: str = ""
     counterexample: Lasso | None = None
+    vacuous: str | None = None
+    reach: Reach | None = None
+
+
+def unknown(prop: Property, reach: Reach) -> Verdict:
+    """The ``unknown`` verdict of ``prop`` in a search cut as ``reach`` says, in every engine's
+    words: what it showed for a safety property, nothing more for the rest."""
+    if prop.kind == "witness":
+        detail = f"no witness found yet ({reach.states:,} states stored)"
+    elif prop.kind not in SAFETY_KINDS:
+        detail = f"no verdict short of the whole graph ({reach.states:,} states stored)"
+    elif reach.complete_depth is None:
+        detail = (
+            f"no violation among the {reach.states:,} states stored (depth-first: no depth"
+            " is complete)"
+        )
+    elif reach.bound == "max-depth" and reach.complete_depth == reach.limit:
+        detail = f"no violation up to depth {reach.complete_depth} ({reach.states:,} states)"
+    else:
+        detail = (
+            f"no violation among {reach.states:,} states, complete to depth"
+            f" {reach.complete_depth}, frontier at depth {reach.frontier_depth}"
+        )
+    return Verdict(prop, Status.UNKNOWN, detail, reach=reach)
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,19 @@ StepPred = Callable[[Scenario, State, Choice, State], bool]
 Classes = Callable[[Scenario, State], tuple[int, ...]]
 
 
+@dataclass(frozen=True)
+class Trigger:
+    """What a property's ``holds`` is about (spec/properties.md section 2, "Vacuity"): the
+    scenario can have it at all (``scenario``), and some reachable state (``state``) or step
+    (``step``) has it. When it never happens, the property holds vacuously, and ``never``
+    says what never happened. Without ``state`` and ``step`` the scenario alone decides."""
+
+    never: str
+    scenario: Callable[[Scenario], bool] = lambda sc: True
+    state: Pred | None = None
+    step: StepPred | None = None
+
+
 class Kind(StrEnum):
     """How a property is judged (the module's docstring); the values are the words of the
     table, of ``--list-properties`` and of ``--json``."""
@@ -88,6 +101,15 @@ class Property:
     instances: Callable[[Scenario], tuple[str, ...]] = lambda sc: ()
     """What each instance of a liveness property is about, in words ("box b1"), in the order
     of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
+    unmet: Callable[[Scenario], str | None] = lambda sc: None
+    """Why a scenario breaks the assumption, in words, where ``applies`` is false: what an
+    ``n/a`` says (None: the assumption is quoted)."""
+    vacuity: Trigger | None = None
+    """What ``holds`` is about; None: the property is never vacuous (its kind's rule)."""
+
+    def not_applicable(self, scenario: Scenario) -> str:
+        """The reason of an ``n/a`` on ``scenario`` (whose ``applies`` is false)."""
+        return self.unmet(scenario) or f"assumption: {self.assumption}"
 
     def lasso_detail(self, scenario: Scenario, instance: int, loops: bool) -> str:
         """A liveness verdict's words for a run that breaks ``instance``, in every engine."""
@@ -108,29 +130,57 @@ def team_able(sc: Scenario) -> bool:
     """No robot can crash, and, whatever partial faults happen, any two robots that can push
     at all can push every box together: the requester is whoever found the box too heavy, and
     nothing re-forms a pair that is too weak (spec/properties.md section 6)."""
-    if any(f.kind == "crash" for f in sc.faults):
-        return False
+    return team_unable(sc) is None
+
+
+def team_unable(sc: Scenario) -> str | None:
+    """Why ``team_able`` fails, naming the robot and the box (None where it holds)."""
+    crash = next((f for f in sc.faults if f.kind == "crash"), None)
+    if crash is not None:
+        return f"robot {sc.robots[crash.robot].name} may crash"
     strength = [r.strength for r in sc.robots]
     for f in sc.faults:
         strength[f.robot] = min(strength[f.robot], f.strength)
-    usable = sorted(x for x in strength if x > 0)
+    usable = sorted((x, i) for i, x in enumerate(strength) if x > 0)
     if not usable:
-        return False
-    weakest_pair = sum(usable[:2]) if len(usable) > 1 else usable[0]
-    return all(b.weight <= weakest_pair for b in sc.boxes)
+        return "no robot can push (after the partial faults that may happen)"
+    pair = usable[:2]
+    too_heavy = next((b for b in sc.boxes if b.weight > sum(x for x, _ in pair)), None)
+    if too_heavy is None:
+        return None
+    box = f"box {too_heavy.name} (weight {too_heavy.weight})"
+    if len(pair) == 1:
+        x, i = pair[0]
+        return (
+            f"only robot {sc.robots[i].name} can still push (strength {x} once faults"
+            f" happen), and {box} needs two"
+        )
+    names = " and ".join(f"robot {sc.robots[i].name} ({x})" for x, i in pair)
+    return f"{names}, the weakest pair once faults happen, cannot push {box} together"
 
 
 def never_silent(sc: Scenario) -> bool:
     """team_able, and no loss pattern within the budget makes a live robot look silent for
     tau: (loss_budget + 1) * period + d_max - d_min <= tau for every robot."""
+    return silent_reason(sc) is None
+
+
+def silent_reason(sc: Scenario) -> str | None:
+    """Why ``never_silent`` fails, naming the robot (None where it holds)."""
+    unable = team_unable(sc)
+    if unable is not None:
+        return unable
     ch = sc.channel
-    return team_able(sc) and all(
-        (ch.loss_budget + 1) * max(r.params.broadcast_period, r.params.request_period)
-        + ch.delay_max
-        - ch.delay_min
-        <= r.params.tau
-        for r in sc.robots
-    )
+    for r in sc.robots:
+        period = max(r.params.broadcast_period, r.params.request_period)
+        gap = (ch.loss_budget + 1) * period + ch.delay_max - ch.delay_min
+        if gap > r.params.tau:
+            return (
+                f"robot {r.name} may look silent: (loss_budget {ch.loss_budget} + 1) * period"
+                f" {period} + d_max - d_min {ch.delay_max - ch.delay_min} = {gap} > tau"
+                f" {r.params.tau}"
+            )
+    return None
 
 
 def pushers(sc: Scenario, s: State, box: int) -> list[int]:
@@ -340,6 +390,10 @@ def distinct_priorities(sc: Scenario) -> bool:
     return len({b.priority for b in sc.boxes}) > 1
 
 
+def one_priority(sc: Scenario) -> str:
+    return f"every box has priority {sc.boxes[0].priority}"
+
+
 def preempts(sc: Scenario, s: State, c: Choice, t: State) -> bool:
     """A robot leaves an active behaviour for one of a strictly higher box priority."""
     for a, b in zip(s.robots, t.robots, strict=True):
@@ -348,6 +402,45 @@ def preempts(sc: Scenario, s: State, c: Choice, t: State) -> bool:
             if sc.boxes[new].priority > sc.boxes[old].priority:
                 return True
     return False
+
+
+# --- what a holds is about (Trigger): each the antecedent of its property's predicate --------
+def copy_in_flight(sc: Scenario, s: State) -> bool:
+    return bool(s.channel)
+
+
+def box_moves(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    """A box moves and is not at the wall after it: what heavy-box-never-moves-alone judges."""
+    return any(a != b and b != 0 for a, b in zip(s.remaining, s2.remaining, strict=True))
+
+
+def acceptance_sent(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    return bool(sent(s2, ACCEPT))  # a copy delivered was sent first, on the same run
+
+
+def handshake_moves(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    """An acceptance, a preparation report or a start is sent, or a robot begins a joint
+    push: each step that handshake-in-order judges."""
+    if any(sent(s2, kind) for kind in (ACCEPT, PREPARED, START)):
+        return True
+    return any(
+        b.phase != a.phase and b.phase in (P_JOINT, P_H_JOINT)
+        for a, b in zip(s.robots, s2.robots, strict=True)
+    )
+
+
+def joint_push_goes_on(sc: Scenario, s: State, choice: Choice, s2: State) -> bool:
+    """A pair pushes a box jointly, the box is not at the wall after the step, and no fault
+    fires in it: the steps joint-push-held judges."""
+    return not choice.faults and any(shared(sc, s, j) and s2.remaining[j] for j in range(sc.m))
+
+
+def someone_waits(sc: Scenario, s: State) -> bool:
+    return any(waiting_for_help(sc, s))
+
+
+def someone_active(sc: Scenario, s: State) -> bool:
+    return any(r.behaviour != IDLE for r in s.robots)
 
 
 CATALOGUE: tuple[Property, ...] = (
@@ -378,6 +471,7 @@ CATALOGUE: tuple[Property, ...] = (
         "world.md 4",
         "no message copy is in flight for longer than d_max ticks",
         state=delivery_within_bound,
+        vacuity=Trigger("no message copy ever in flight", state=copy_in_flight),
     ),
     Property(
         "heavy-box-never-moves-alone",
@@ -385,6 +479,7 @@ CATALOGUE: tuple[Property, ...] = (
         "world.md 2",
         "a box moves with one pusher strong enough, or with exactly a requester and its helper",
         step=heavy_box_never_moves_alone,
+        vacuity=Trigger("no box ever moved short of the wall", step=box_moves),
     ),
     Property(
         "help-answered-only-after-reset",
@@ -393,6 +488,7 @@ CATALOGUE: tuple[Property, ...] = (
         "no acceptance is sent while the sender's reset for it is in force; every acceptance "
         "puts that reset in force in every robot that receives it",
         step=help_answered_only_after_reset,
+        vacuity=Trigger("no acceptance ever sent", step=acceptance_sent),
     ),
     Property(
         "handshake-in-order",
@@ -400,6 +496,9 @@ CATALOGUE: tuple[Property, ...] = (
         "handshake.md 2",
         "request, accept, prepared, start, joint push: each step only after the one before",
         step=handshake_in_order,
+        vacuity=Trigger(
+            "no acceptance, preparation report or start ever sent", step=handshake_moves
+        ),
     ),
     Property(
         "joint-push-held",
@@ -409,6 +508,8 @@ CATALOGUE: tuple[Property, ...] = (
         "as mission-completes, and losses never make a live robot look silent for tau",
         applies=never_silent,
         step=joint_push_held,
+        unmet=silent_reason,
+        vacuity=Trigger("no pair ever pushed a box jointly", step=joint_push_goes_on),
     ),
     Property(
         "no-deadlock",
@@ -423,6 +524,7 @@ CATALOGUE: tuple[Property, ...] = (
         "no robot keeps one active behaviour forever",
         persists=behaviours,
         instances=each_behaviour,
+        vacuity=Trigger("no robot ever had an active behaviour", state=someone_active),
     ),
     Property(
         "every-heavy-box-eventually-shared",
@@ -433,6 +535,8 @@ CATALOGUE: tuple[Property, ...] = (
         applies=team_able,
         goal=boxes_shared,
         instances=each_heavy_box,
+        unmet=team_unable,
+        vacuity=Trigger("no heavy box", scenario=lambda sc: bool(heavy_boxes(sc))),
     ),
     Property(
         "every-request-eventually-answered",
@@ -444,6 +548,8 @@ CATALOGUE: tuple[Property, ...] = (
         trigger=waiting_for_help,
         goal=answered,
         instances=each_robot_and_box,
+        unmet=team_unable,
+        vacuity=Trigger("no robot ever waited for help", state=someone_waits),
     ),
     Property(
         "mission-completes",
@@ -454,6 +560,7 @@ CATALOGUE: tuple[Property, ...] = (
         applies=team_able,
         goal=mission_done,
         instances=lambda sc: ("the mission",),
+        unmet=team_unable,
     ),
     Property(
         "priority-preemption-possible",
@@ -463,6 +570,7 @@ CATALOGUE: tuple[Property, ...] = (
         "boxes of different priorities",
         applies=distinct_priorities,
         step=preempts,
+        unmet=one_priority,
     ),
 )
 

@@ -5,13 +5,13 @@ JSON. Nothing here decides; an HTML rendering of the same records can sit beside
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from model_check.conformance.explain import divergence_lines
 from model_check.conformance.oracle import Divergence
 from model_check.counterexample import print_path
-from model_check.engine import Stats, Status
+from model_check.engine import Reach, Stats, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
 from reference.model import MUTANTS
@@ -46,7 +46,30 @@ def _title(report: CheckReport) -> str:
 
 
 MARKS = {Status.HOLDS: "+", Status.VIOLATED: "X", Status.UNKNOWN: "?", Status.NOT_APPLICABLE: "-"}
+VACUOUS_MARK = "~"
 WORDS = {Status.HOLDS: "holds", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "unknown"}
+
+
+def mark(v: Verdict) -> str:
+    """A verdict's mark in the table: a vacuous holds is told from a holds."""
+    return VACUOUS_MARK if v.vacuous is not None else MARKS[v.status]
+
+
+def bound(reach: Reach) -> str:
+    """The bound hit, with its value as given: ``max-seconds 60``."""
+    return reach.bound if reach.limit is None else f"{reach.bound} {reach.limit:g}"
+
+
+def verdict_line(v: Verdict) -> str:
+    """A verdict in words (spec/checking.md section 2): ``holds``, ``holds (vacuous: what
+    never happened)``, ``VIOLATED``, ``unknown (the bound): what was shown``, ``n/a: why``."""
+    if v.status == Status.NOT_APPLICABLE:
+        return f"n/a: {v.detail}"
+    if v.reach is not None:
+        return f"unknown ({bound(v.reach)}): {v.detail}"
+    if v.vacuous is not None:
+        return f"holds (vacuous: {v.vacuous}): {v.detail}"
+    return f"{WORDS[v.status]:9} {v.detail}"
 
 
 def check_text(report: CheckReport, quiet: bool) -> list[str]:
@@ -60,8 +83,7 @@ def check_text(report: CheckReport, quiet: bool) -> list[str]:
     ]
     for j in report.judged:
         v = j.verdict
-        mark = WORDS.get(v.status, v.status)
-        lines.append(f"  {v.prop.name:36} {v.prop.kind:11} {mark:9} {v.detail}")
+        lines.append(f"  {v.prop.name:36} {v.prop.kind:11} {verdict_line(v)}")
         if j.written is not None:
             w = j.written
             lasso = "" if w.loop is None else f", loops back to state {w.loop}"
@@ -76,22 +98,79 @@ def check_text(report: CheckReport, quiet: bool) -> list[str]:
 
 
 def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> list[str]:
-    """The verdict table: one line per scenario, one column per property."""
-    lines = ["", "verdicts (+ holds, X violated, ? unknown, - not applicable):"]
+    """The verdict table: one line per scenario, one column per property; then the summary."""
+    lines = [
+        "",
+        f"verdicts (+ holds, {VACUOUS_MARK} holds vacuously, X violated, ? unknown,"
+        " - not applicable):",
+    ]
     for n, p in enumerate(props, 1):
         lines.append(f"  {n:>2} {p.name}")
     head = " ".join(f"{n:>2}" for n in range(1, len(props) + 1))
     lines.append(f"  {'scenario':46} {head}   states  seconds")
     for report in reports:
-        marks = " ".join(f"{MARKS[j.verdict.status]:>2}" for j in report.judged)
+        marks = " ".join(f"{mark(j.verdict):>2}" for j in report.judged)
         st = report.findings.stats
         lines.append(f"  {_title(report)[:46]:46} {marks} {st.states:>8} {round(st.seconds, 3):>8}")
+    return [*lines, *summary_lines(reports)]
+
+
+def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
+    """How many verdicts of each word, then each reason of an n/a and each thing that never
+    happened in a vacuous holds, with the scenarios and properties it concerns."""
+    counts = _counts(reports)
+    lines = [
+        f"summary: {counts['holds']} holds ({counts['vacuous']} vacuous), {counts['violated']}"
+        f" VIOLATED, {counts['unknown']} unknown, {counts['n/a']} n/a"
+    ]
+    for head, why in (("n/a", _reasons), ("vacuous", _nevers)):
+        for reason, where in why(reports).items():
+            said = "; ".join(f"{scenario}: {', '.join(names)}" for scenario, names in where.items())
+            lines.append(f"  {head}, {reason}: {said}")
     return lines
 
 
+def _counts(reports: Sequence[CheckReport]) -> dict[str, int]:
+    verdicts = [j.verdict for r in reports for j in r.judged]
+    counts = {str(s): sum(v.status == s for v in verdicts) for s in Status}
+    counts["vacuous"] = sum(v.vacuous is not None for v in verdicts)
+    return counts
+
+
+Where = dict[str, dict[str, list[str]]]
+"""Per reason, per scenario (with its mutant), the properties it concerns."""
+
+
+def _grouped(reports: Sequence[CheckReport], reason: Callable[[Verdict], str | None]) -> Where:
+    where: Where = {}
+    for r in reports:
+        for j in r.judged:
+            said = reason(j.verdict)
+            if said is not None:
+                where.setdefault(said, {}).setdefault(_title(r), []).append(j.verdict.prop.name)
+    return where
+
+
+def _reasons(reports: Sequence[CheckReport]) -> Where:
+    return _grouped(reports, lambda v: v.detail if v.status == Status.NOT_APPLICABLE else None)
+
+
+def _nevers(reports: Sequence[CheckReport]) -> Where:
+    return _grouped(reports, lambda v: v.vacuous)
+
+
 def check_json(reports: Sequence[CheckReport]) -> str:
-    """Every verdict of every scenario, one object each."""
-    return json.dumps([_row(r, j) for r in reports for j in r.judged], indent=1)
+    """Every verdict of every scenario, one object each, and the summary's counts and
+    reasons (spec/checking.md section 2.4)."""
+    summary: dict[str, object] = dict(_counts(reports))
+    for key, why in (("n/a_reasons", _reasons), ("vacuous_reasons", _nevers)):
+        summary[key] = [
+            {"reason": reason, "scenario": scenario, "properties": names}
+            for reason, where in why(reports).items()
+            for scenario, names in where.items()
+        ]
+    verdicts = [_row(r, j) for r in reports for j in r.judged]
+    return json.dumps({"verdicts": verdicts, "summary": summary}, indent=1)
 
 
 def _row(report: CheckReport, j: Judged) -> dict[str, object]:
@@ -103,6 +182,12 @@ def _row(report: CheckReport, j: Judged) -> dict[str, object]:
         "kind": v.prop.kind,
         "verdict": v.status,
         "detail": v.detail,
+        "reason": v.detail if v.status == Status.NOT_APPLICABLE else None,
+        "vacuous": v.vacuous,
+        "bound": None if v.reach is None else v.reach.bound,
+        "limit": None if v.reach is None else v.reach.limit,
+        "complete_depth": None if v.reach is None else v.reach.complete_depth,
+        "frontier_depth": None if v.reach is None else v.reach.frontier_depth,
         "states": findings.stats.states,
         "transitions": findings.stats.transitions,
         "seconds": round(findings.stats.seconds, 3),

@@ -58,12 +58,17 @@ class CheckReport:
         return self.scenario.mutant
 
 
-def check_exit_code(reports: Sequence[CheckReport]) -> int:
-    """0 every property holds (or is n/a), 1 one is violated, 2 a bound was hit."""
-    statuses = {j.verdict.status for r in reports for j in r.judged}
+def check_exit_code(reports: Sequence[CheckReport], strict: bool = False) -> int:
+    """0 every property holds (or is n/a), 1 one is violated, 2 a bound was hit; with
+    ``strict``, 1 also when one is n/a or holds vacuously (spec/checking.md section 2.4)."""
+    verdicts = [j.verdict for r in reports for j in r.judged]
+    statuses = {v.status for v in verdicts}
     if Status.VIOLATED in statuses:
         return 1
-    return 2 if Status.UNKNOWN in statuses else 0
+    if Status.UNKNOWN in statuses:
+        return 2
+    unexercised = Status.NOT_APPLICABLE in statuses or any(v.vacuous for v in verdicts)
+    return 1 if strict and unexercised else 0
 
 
 @dataclass(frozen=True)

@@ -335,7 +335,7 @@ def test_check_exit_codes_and_json(tmp_path: Path) -> None:
     assert cli("check", two, "--out", str(tmp_path)).returncode == 0
     done = cli("check", two, "--mutant", "solo-heavy", "--json", "--out", str(tmp_path))
     assert done.returncode == 1
-    rows = json.loads(done.stdout)
+    rows = json.loads(done.stdout)["verdicts"]
     row = next(r for r in rows if r["property"] == "heavy-box-never-moves-alone")
     assert row["verdict"] == "violated"
     assert Path(row["counterexample"]).exists()
@@ -351,11 +351,11 @@ def test_every_rendering_reads_one_report(tmp_path: Path) -> None:
     file = str(SCENARIOS / "two-robots-one-heavy.yaml")
     scenario = dataclasses.replace(load_scenario(file), mutant="solo-heavy")
     report = commands.check_scenario(PythonEngine(), file, scenario, CATALOGUE, Bounds(), tmp_path)
-    rows = json.loads(render.check_json([report]))
+    rows = json.loads(render.check_json([report]))["verdicts"]
     assert [r["verdict"] for r in rows] == [j.verdict.status for j in report.judged]
-    assert render.check_table([report], CATALOGUE)[-1].split()[2:-2] == [
-        render.MARKS[j.verdict.status] for j in report.judged
-    ]
+    table = render.check_table([report], CATALOGUE)
+    line = next(line for line in table if line.startswith(f"  {scenario.name} "))
+    assert line.split()[2:-2] == [render.mark(j.verdict) for j in report.judged]
     text = render.check_text(report, quiet=True)
     for row in rows:
         assert any(line.startswith(f"  {row['property']:36} {row['kind']:11}") for line in text)

@@ -174,7 +174,7 @@ def test_counterexamples_replay_through_the_reference(spin: Tools, tmp_path: Pat
         "check", two, "--engine", "spin", "--mutant", "no-help", "--json", "--out", str(tmp_path)
     )
     assert done.returncode == 1, done.stderr
-    rows = json.loads(done.stdout)
+    rows = json.loads(done.stdout)["verdicts"]
     written = [r for r in rows if "counterexample" in r]
     assert {r["property"] for r in written} == set(EXPECTED["two-robots-one-heavy"]["no-help"])
     assert all(r["loop"] is not None for r in written)
@@ -193,7 +193,7 @@ def test_counterexamples_replay_through_the_reference(spin: Tools, tmp_path: Pat
         "--out",
         str(tmp_path),
     )
-    rows = json.loads(done.stdout)
+    rows = json.loads(done.stdout)["verdicts"]
     for row in (r for r in rows if "counterexample" in r):
         assert row["loop"] is None
         assert cli("replay", str(row["counterexample"]), "--quiet").returncode == 0
@@ -209,7 +209,7 @@ def test_the_tables_match(spin: Tools, tmp_path: Path) -> None:
     def rows(engine: str) -> list[dict[str, object]]:
         out = str(tmp_path / engine)
         done = cli("check", *files, "--engine", engine, "--json", "--quiet", "--out", out)
-        rows = json.loads(done.stdout)
+        rows = json.loads(done.stdout)["verdicts"]
         return [
             {k: v for k, v in r.items() if k not in ("seconds", "collision_odds")} for r in rows
         ]
@@ -310,9 +310,9 @@ def test_a_bound_leaves_every_verdict_unknown(
     two = str(SCENARIOS / "two-robots-one-heavy.yaml")
     done = cli("check", two, "--engine", "spin", flag, value, "--json", "--out", str(tmp_path))
     assert done.returncode == 2, done.stderr
-    rows = json.loads(done.stdout)
+    rows = json.loads(done.stdout)["verdicts"]
     assert {r["verdict"] for r in rows} == {"unknown", "n/a"}
-    assert all(bound in str(r["detail"]) for r in rows if r["verdict"] == "unknown")
+    assert all(r["bound"] == bound for r in rows if r["verdict"] == "unknown")
 
 
 def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:
@@ -324,7 +324,7 @@ def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:
         "solo-heavy", "--json", "--out", str(tmp_path),
     )  # fmt: skip
     assert done.returncode == 1, done.stderr
-    rows = {r["property"]: r for r in json.loads(done.stdout)}
+    rows = {r["property"]: r for r in json.loads(done.stdout)["verdicts"]}
     assert rows.pop("heavy-box-never-moves-alone")["verdict"] == "violated"
     assert {r["verdict"] for r in rows.values()} == {"unknown", "n/a"}
 

@@ -17,7 +17,17 @@ from dataclasses import dataclass
 
 from model_check.bfs.explore import Graph, Successor, explore
 from model_check.bfs.liveness import find_lasso
-from model_check.engine import Bounds, Findings, Lasso, Progress, Stats, Verdict
+from model_check.engine import (
+    Bounds,
+    Findings,
+    Lasso,
+    Progress,
+    Reach,
+    Stats,
+    Verdict,
+    limit,
+    unknown,
+)
 from model_check.engine import Status as S
 from model_check.properties import Kind, Property
 from reference.model import State, initial, is_terminal
@@ -100,6 +110,15 @@ def check(
     for p in safety:  # the initial state; every other state is judged when first found
         if p.state is not None and not p.state(scenario, s0):
             violated(p, [], "state 0 breaks it")
+    # What each holds is about (its Trigger): looked for in every state found and on every
+    # step taken until it happens; a trigger the scenario cannot have never happens.
+    pending = [p for p in active if p.vacuity is not None and p.vacuity.scenario(scenario)]
+    happened = {p.name for p in pending if p.vacuity and not (p.vacuity.state or p.vacuity.step)}
+    pending = [p for p in pending if p.name not in happened]
+    for p in pending:
+        assert p.vacuity is not None
+        if p.vacuity.state is not None and p.vacuity.state(scenario, s0):
+            happened.add(p.name)
 
     def visit(graph: Graph, u: int, state: State, succ: Iterator[Successor]) -> None:
         # One pass over the successors: each safety property is judged on each successor
@@ -107,9 +126,16 @@ def check(
         path: list[int] | None = None
         undecided = [p for p in safety if p.name not in found and p.kind != Kind.DEADLOCK]
         looking = [p for p in witnesses if p.name not in seen]
+        unseen = [(p.name, p.vacuity) for p in pending if p.vacuity and p.name not in happened]
         count = 0
         for k, choice, nxt, v, new in succ:
             count += 1
+            for name, trig in unseen:
+                if name not in happened and (
+                    (new and trig.state is not None and trig.state(scenario, nxt))
+                    or (trig.step is not None and trig.step(scenario, state, choice, nxt))
+                ):
+                    happened.add(name)
             for p in looking:
                 if (
                     p.name not in seen
@@ -181,14 +207,22 @@ def check(
     verdicts = []
     for p in props:
         if not p.applies(scenario):
-            verdicts.append(Verdict(p, NOT_APPLICABLE, f"assumption: {p.assumption}"))
+            verdicts.append(Verdict(p, NOT_APPLICABLE, p.not_applicable(scenario)))
         elif p.name in found:
             verdicts.append(found[p.name])
-        elif graph.complete:
-            verdicts.append(Verdict(p, HOLDS, f"exhaustive, {graph.states} states"))
+        elif graph.stopped is None:
+            never = p.vacuity.never if p.vacuity and p.name not in happened else None
+            verdicts.append(Verdict(p, HOLDS, f"exhaustive, {graph.states} states", vacuous=never))
         else:
-            verdicts.append(Verdict(p, UNKNOWN, f"{graph.stopped} after {graph.states} states"))
+            verdicts.append(unknown(p, reach(graph, bounds, graph.stopped)))
     return graph, verdicts
+
+
+def reach(graph: Graph, bounds: Bounds, stopped: str) -> Reach:
+    """How far a cut BFS got: every state shallower than the first one left unexpanded was
+    expanded, so every run as long as that state's depth was judged."""
+    complete = graph.depth(graph.expanded) if graph.expanded < graph.states else graph.max_depth
+    return Reach(stopped, limit(bounds, stopped), graph.states, complete, graph.max_depth)
 
 
 def _pad(label: array, n: int) -> None:  # type: ignore[type-arg]

@@ -18,13 +18,23 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "check",
         help="explore scenarios exhaustively and judge every property",
         description="Explore each scenario breadth-first and say for each property: holds "
-        "(exhaustively), violated (with a shortest counterexample written to --out), or "
-        "unknown (which bound was hit).",
+        "(exhaustively; 'vacuous' when what it is about never happens), violated (with a "
+        "shortest counterexample written to --out), unknown (which bound was hit, and how far "
+        "the search got), or n/a (why the scenario breaks its assumption).",
+        epilog="exit codes: 0 every property holds or is n/a; 1 a property is violated (with "
+        "--strict, also: one is n/a or holds vacuously); 2 a bound was hit, or bad input "
+        "(spec/checking.md section 2).",
     )
     chk.add_argument("scenario", nargs="*", help="scenario YAML files (default: the standard set)")
     chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
     chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
     chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    chk.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when a property is n/a or holds vacuously: the scenarios must exercise "
+        "every property checked",
+    )
     add_bounds(chk, "distinct states to store")
     chk.add_argument("--max-depth", type=positive, metavar="N")
     chk.add_argument("--progress", action="store_true", help="report progress on stderr")
@@ -64,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     error = commands.unwritten(reports)
     if error is not None:
         raise error
-    return check_exit_code(reports)
+    return check_exit_code(reports, args.strict)
 
 
 def _progress(stats: Stats, queue: int) -> None:

@@ -15,6 +15,9 @@ One scenario is one build (the twin, ``spin -a``, two verifiers) and several run
 - liveness (the verifier with the never claim, ``-a``): an acceptance cycle is a lasso that
   breaks one property; it is replayed through the reference, confirmed there with the
   catalogue's own predicates, and that property switched off for the next run.
+- vacuity (spec/checking.md section 2.3): for the properties that hold, runs that assert
+  their triggers absent (``TRIGGERS``), one switched off as pan shows it happens, until a
+  run finds none: what is left never happens.
 
 A verdict is ``holds`` only from a run that explored everything it judges: a run cut by a
 bound (--max-memory as MEMLIM, --max-seconds, --max-depth as pan's -m) makes it ``unknown``.
@@ -28,9 +31,19 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from model_check.engine import Bounds, Findings, Progress, Stats, Status, Verdict
+from model_check.engine import (
+    Bounds,
+    Findings,
+    Progress,
+    Reach,
+    Stats,
+    Status,
+    Verdict,
+    limit,
+    unknown,
+)
 from model_check.properties import Property
-from model_check.spin.generate import CHECKS
+from model_check.spin.generate import CHECKS, TRIGGERS
 from model_check.spin.run import Build, PanRun, SpinFailed, replay, run_pan, tools
 from model_check.spin.trail import Followed, TwinMismatch, follow
 from reference.errors import InputError
@@ -161,19 +174,31 @@ class _Search:
             self._witness(witness, states)
         if live and graph.stopped is None:
             self._liveness(live)
+        judged = {p.name: self.stopped.get(p.name, graph.stopped) for p in self.properties}
+        if self.storage == "bitstate":
+            factor = f"bitstate (not exhaustive, hash factor {graph.hash_factor:.0f})"
+            judged = {name: stopped or factor for name, stopped in judged.items()}
+        holding = [
+            p
+            for p in active
+            if p.name not in self.found and judged[p.name] is None and p.vacuity is not None
+        ]
+        vacuous, undecided = self._vacuity(holding) if holding else ({}, None)
         verdicts = []
         for p in self.properties:
-            stopped = self.stopped.get(p.name, graph.stopped)
-            if stopped is None and self.storage == "bitstate":
-                stopped = f"bitstate (not exhaustive, hash factor {graph.hash_factor:.0f})"
+            stopped = judged[p.name]
             if not p.applies(sc):
-                verdicts.append(Verdict(p, Status.NOT_APPLICABLE, f"assumption: {p.assumption}"))
+                verdicts.append(Verdict(p, Status.NOT_APPLICABLE, p.not_applicable(sc)))
             elif p.name in self.found:
                 verdicts.append(self.found[p.name])
             elif stopped is None:
-                verdicts.append(Verdict(p, Status.HOLDS, f"exhaustive, {states} states"))
+                detail = f"exhaustive, {states} states"
+                if undecided is not None and p in holding and p.name not in vacuous:
+                    detail += f"; vacuity not decided ({undecided})"
+                verdicts.append(Verdict(p, Status.HOLDS, detail, vacuous=vacuous.get(p.name)))
             else:
-                verdicts.append(Verdict(p, Status.UNKNOWN, f"{stopped} after {states} states"))
+                reach = Reach(stopped, limit(self.bounds, stopped), states)
+                verdicts.append(unknown(p, reach))
         stats = Stats(
             states,
             max(0, graph.stored + graph.matched - 2),
@@ -228,6 +253,35 @@ class _Search:
         elif result.stopped is None:
             detail = f"no reachable step is a witness ({states} states)"
             self.found[prop.name] = Verdict(prop, Status.VIOLATED, detail)
+
+    def _vacuity(self, holding: list[Property]) -> tuple[dict[str, str], str | None]:
+        """Which of ``holding`` (properties that hold) hold vacuously, with what never
+        happened, and the bound that cut the runs short, if one did (then those whose
+        trigger was not seen are undecided, not vacuous)."""
+        sc = self.scenario
+        vacuous: dict[str, str] = {}
+        pending: dict[int, Property] = {}
+        for p in holding:
+            assert p.vacuity is not None
+            if not p.vacuity.scenario(sc):
+                vacuous[p.name] = p.vacuity.never
+            elif p.vacuity.state is not None or p.vacuity.step is not None:
+                pending[TRIGGERS[p.name]] = p
+        verifier = self._safety_verifier()
+        while pending:
+            result = self._pan(verifier, ["-E"], sum(1 << n for n in pending))
+            if result.assertion is not None:
+                if result.assertion not in pending:
+                    raise SpinFailed(f"pan reported check {result.assertion}, not asked for")
+                del pending[result.assertion]  # it happens
+            elif result.stopped is not None:
+                return vacuous, result.stopped
+            else:
+                for p in pending.values():
+                    assert p.vacuity is not None
+                    vacuous[p.name] = p.vacuity.never
+                break
+        return vacuous, None
 
     def _liveness(self, live: list[Property]) -> None:
         """Runs of the verifier with the never claim (-a) until one finds no lasso."""

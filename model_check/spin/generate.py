@@ -38,7 +38,8 @@ UNSUPPORTED_MUTANTS = {
 is rendered (spec/spin.md section 1)."""
 
 # The twin's checks by number: 1 to 9 are the assertions of the template (viol != n), 10 to
-# 13 the liveness properties of the never claim (LIVE(n)). HA_CHECK switches them on by bit.
+# 13 the liveness properties of the never claim (LIVE(n)), 14 to 20 the triggers (TRIGGERS).
+# HA_CHECK switches them on by bit.
 CHECKS = {
     "one-active-behaviour": 1,
     "motivation-bounded": 2,
@@ -54,6 +55,17 @@ CHECKS = {
     "every-request-eventually-answered": 12,
     "no-stuck-behaviour": 13,
 }
+TRIGGERS = {
+    "delivery-within-bound": 14,
+    "heavy-box-never-moves-alone": 15,
+    "help-answered-only-after-reset": 16,
+    "handshake-in-order": 17,
+    "joint-push-held": 18,
+    "every-request-eventually-answered": 19,
+    "no-stuck-behaviour": 20,
+}
+"""The twin's assertions of what a property's holds is about (its Trigger), asserted absent
+so that pan's "violation" shows that it happens (spec/checking.md section 2.3)."""
 MUTANT_FLAGS = {name: "MUT_" + name.upper().replace("-", "_") for name in MUTANTS}
 PARAMETERS = (  # the template's name of each Params field (spec/motivation.md section 2)
     ("THETA", "theta"),
