@@ -152,8 +152,8 @@ def team_unable(sc: Scenario) -> str | None:
     if len(pair) == 1:
         x, i = pair[0]
         return (
-            f"only robot {sc.robots[i].name} can still push (strength {x} once faults"
-            f" happen), and {box} needs two"
+            f"only robot {sc.robots[i].name} can still push once faults happen (strength {x}),"
+            f" and {box} needs two"
         )
     names = " and ".join(f"robot {sc.robots[i].name} ({x})" for x, i in pair)
     return f"{names}, the weakest pair once faults happen, cannot push {box} together"

@@ -2,9 +2,10 @@
 
 Over every standard scenario the Python engine finishes, every mutant of the test matrix the
 twin renders, and the ladder's small rungs, both engines must agree on the distinct states,
-on the transitions between tick states and on the verdict of every property; any difference
-fails and names the scenario, the mutant and the property. A rule changed in the twin alone
-must be caught. Without SPIN these tests skip, except under CI, where they fail.
+on the transitions between tick states and on the verdict of every property (its vacuity
+and an n/a's reason included); any difference fails and names the scenario, the mutant and
+the property. A rule changed in the twin alone must be caught. Without SPIN these tests
+skip, except under CI, where they fail.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
 from .test_check import BOUNDED, EXPECTED
+from .test_verdict_words import LIGHT, WEAKENED
 
 LADDER = [(2, 1, 0, 0), (2, 1, 1, 0), (2, 1, 0, 1), (2, 2, 0, 0), (2, 2, 1, 0), (3, 2, 0, 0)]
 """The ladder's rungs of at most a few thousand states (model_check/bench.py)."""
@@ -73,6 +75,13 @@ def _differences(sc: Scenario, spin: Findings, python: Findings) -> list[str]:
     for a, b in zip(spin.verdicts, python.verdicts, strict=True):
         if a.status != b.status:
             found.append(f"{where}: {a.prop.name} is {a.status} in SPIN, {b.status} in Python")
+        elif a.vacuous != b.vacuous:  # spec/checking.md section 2.3: vacuity decided alike
+            found.append(
+                f"{where}: {a.prop.name} holds vacuously ({a.vacuous}) in SPIN,"
+                f" ({b.vacuous}) in Python"
+            )
+        elif a.status == Status.NOT_APPLICABLE and a.detail != b.detail:
+            found.append(f"{where}: {a.prop.name} n/a as {a.detail!r} in SPIN, {b.detail!r}")
     return found
 
 
@@ -95,6 +104,23 @@ def test_matrix_agrees(name: str, mutant: str, spin: Tools) -> None:
 def test_lossy_checked_agree(name: str, spin: Tools) -> None:
     """The lossy scenarios the Python engine finishes (the model; the matrix skips them)."""
     _agree(_scenario(name), spin)
+
+
+TINY = {"two-robots-light": LIGHT, "two-robots-one-weakened": WEAKENED}
+"""Scenarios of a few states where properties hold vacuously (no heavy box, no joint push)
+and are n/a for a robot left alone (spec/checking.md sections 2.2 and 2.3)."""
+
+
+@pytest.mark.parametrize("name", sorted(TINY))
+def test_vacuity_and_reasons_agree(name: str, spin: Tools, tmp_path: Path) -> None:
+    file = tmp_path / f"{name}.yaml"
+    file.write_text(TINY[name])
+    sc = load_scenario(file)
+    _agree(sc, spin)
+    verdicts = PythonEngine().run(sc, CATALOGUE, Bounds()).verdicts
+    assert any(v.vacuous for v in verdicts) or any(
+        v.status == Status.NOT_APPLICABLE for v in verdicts
+    )
 
 
 @pytest.mark.parametrize("rung", LADDER, ids=[ladder_scenario(*r).name for r in LADDER])
@@ -313,6 +339,10 @@ def test_a_bound_leaves_every_verdict_unknown(
     rows = json.loads(done.stdout)["verdicts"]
     assert {r["verdict"] for r in rows} == {"unknown", "n/a"}
     assert all(r["bound"] == bound for r in rows if r["verdict"] == "unknown")
+    # spec/checking.md 2.4: depth-first, so the states stored and no complete depth
+    safety = [r for r in rows if r["kind"] == "invariant"]
+    assert all(r["complete_depth"] is None and r["frontier_depth"] is None for r in safety)
+    assert all("states stored (depth-first: no depth is complete)" in r["detail"] for r in safety)
 
 
 def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:
