@@ -128,9 +128,9 @@ def unknown(prop: Property, reach: Reach) -> Verdict:
     """The ``unknown`` verdict of ``prop`` in a search cut as ``reach`` says, in every engine's
     words: what it showed for a safety property, nothing more for the rest."""
     if prop.kind == "witness":
-        detail = f"no witness found yet ({reach.states:,} states stored)"
+        detail = "no witness found yet"
     elif prop.kind not in SAFETY_KINDS:
-        detail = f"no verdict short of the whole graph ({reach.states:,} states stored)"
+        detail = "no verdict short of the whole graph"
     elif reach.complete_depth is None:
         detail = (
             f"no violation among the {reach.states:,} states stored (depth-first: no depth"

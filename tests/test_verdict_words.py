@@ -211,7 +211,9 @@ def test_a_bound_says_how_far_the_search_got(tmp_path: Path) -> None:
         "unknown (max-states 50): no violation among 50 states, complete to depth 8,"
         " frontier at depth 9"
     )
-    assert "no verdict short of the whole graph (50 states stored)" in lines["mission-completes"]
+    assert lines["mission-completes"].endswith(
+        "unknown (max-states 50): no verdict short of the whole graph"
+    )
     assert "summary: 0 holds (0 vacuous), 0 VIOLATED, 13 unknown, 1 n/a" in done.stdout
     rows = _rows(_json(cli("check", THREE, "--max-states", "50", "--json", "--out", str(tmp_path))))
     row = rows["handshake-in-order"]

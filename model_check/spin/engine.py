@@ -176,7 +176,7 @@ class _Search:
             self._liveness(live)
         judged = {p.name: self.stopped.get(p.name, graph.stopped) for p in self.properties}
         if self.storage == "bitstate":
-            factor = f"bitstate (not exhaustive, hash factor {graph.hash_factor:.0f})"
+            factor = f"bitstate: not exhaustive, hash factor {graph.hash_factor:.0f}"
             judged = {name: stopped or factor for name, stopped in judged.items()}
         holding = [
             p
