@@ -4,9 +4,10 @@ Invariants, step properties and deadlock freedom are judged while the explorer e
 state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to and
 recurrence) is judged on the whole graph afterwards, as lassos (``model_check.bfs.liveness``).
 A witness property holds as soon as one step is found, and is violated when the whole graph
-has none. Every other verdict is ``holds`` only when the
-exploration was exhaustive; a bound that was hit makes it ``unknown`` and names the bound
-(spec/checking.md section 2).
+has none. Every other verdict is ``holds`` only when the exploration was exhaustive, and
+vacuous when the property's trigger was met in no state and on no step (each trigger is
+looked for while the explorer expands, until it is met); a bound that was hit makes it
+``unknown``, with the bound and how far the search got (spec/checking.md section 2).
 """
 
 from __future__ import annotations
