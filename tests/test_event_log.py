@@ -12,11 +12,13 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from model_check.cli import main
+from model_check.conformance.oracle import Oracle
 from model_check.strategies import event_logs
 from reference.errors import Invalid, LogError
 from reference.formats import event_log
 from reference.formats.event_log import COMPLETABLE, dumps, open_log, parse_log, read_log
-from reference.formats.strict_json import field_path, strict_json
+from reference.formats.strict_json import MAX_PATH, cut_path, field_path, strict_json
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
@@ -118,7 +120,10 @@ def test_the_worked_example_of_the_spec_is_what_simulate_writes(tmp_path: Path) 
         (text({**HEADER, "gaps": [[5, 2]]}), "is empty (first > last)"),
         (text({**HEADER, "gaps": [[1, 4], [3, 6]]}), "overlaps another gap"),
         (text({**HEADER, "extra": 1}), "unexpected field 'extra'"),
-        (text(HEADER, {"tick": 1, "kind": "teleport"}), ":2: kind: expected one of"),
+        (
+            text(HEADER, {"tick": 1, "kind": "teleport"}),
+            ":2: kind: unknown event kind 'teleport' (expected one of header, send, receive,",
+        ),
         (
             text(HEADER, {"tick": 1, "kind": "found", "robot": "r9", "box": "b0"}),
             ":2: robot: expected a robot of the scenario (r0, r1), found 'r9'",
@@ -410,8 +415,199 @@ def test_a_repeated_key_is_named_by_its_path(value: object, data: st.DataObject)
     marker = "@@twice@@"
     obj[marker] = None  # the repeat goes where the marker is
     text = json.dumps(value).replace(json.dumps(marker), json.dumps(key), 1)
-    expected = f"{where}: field {key!r} appears twice" if where else f"field {key!r} appears twice"
+    twice = f"field {key!r} appears twice"
+    expected = f"{cut_path(where)}: {twice}" if where else twice
     with pytest.raises(Invalid) as raised:
         strict_json(text)
     # Only the edited object repeats a key (drawn keys are too short to be the marker).
     assert str(raised.value) == expected
+
+
+# --- section 5: type confusion, every field of every line, every JSON type ---------------------
+def _lines_of_every_shape() -> list[dict[str, object]]:
+    """A valid line of every shape section 1 allows: the header, each event kind (each message
+    kind for send and receive, push and help behaviours, a crash and a partial fault), the end.
+    Of two-robots-one-heavy, r0 sending and r1 receiving."""
+    messages: list[dict[str, object]] = [
+        {"message": "ready"},
+        {"message": "declare", "box": "b0", "requester": None, "jointly": False},
+        {"message": "declare", "box": "b0", "requester": "r1", "jointly": True},
+        {"message": "request", "box": "b0", "type": "heavy", "partner": "r1"},
+        {"message": "accept", "box": "b0", "requester": "r1"},
+        {"message": "prepared", "box": "b0", "requester": "r1"},
+        {"message": "start", "box": "b0", "helper": "r1"},
+        {"message": "done", "box": "b0"},
+    ]
+    push = {"task": "push", "box": "b0"}
+    help_r1 = {"task": "help", "box": "b0", "requester": "r1"}
+    on_r0 = {"tick": 1, "robot": "r0"}
+    return [
+        {**HEADER, "gaps": [[5, 6]], "source": "test"},
+        *({**on_r0, "kind": "send", **m} for m in messages),
+        *({"tick": 1, "robot": "r1", "kind": "receive", "from": "r0", **m} for m in messages),
+        *({**on_r0, "kind": k, **b} for k in ("activate", "release") for b in (push, help_r1)),
+        {**on_r0, "kind": "motivation", **push, "value": 3},
+        {**on_r0, "kind": "motivation", **help_r1, "value": 0},
+        {**on_r0, "kind": "found", "box": "b0"},
+        {**on_r0, "kind": "fault", "fault": "crash"},
+        {**on_r0, "kind": "fault", "fault": "partial", "strength": 1},
+        {"tick": 1, "kind": "moved", "box": "b0", "remaining": 2},
+        {"tick": 9, "kind": "end"},
+    ]
+
+
+SHAPES = _lines_of_every_shape()
+WRONG_TYPES: list[object] = [
+    None,
+    True,
+    False,
+    0,
+    1,
+    -1,
+    2.5,
+    1.0,
+    10**12,
+    "",
+    "r0",
+    "bogus",
+    [],
+    ["heavy"],
+    [1, 2],
+    [[1, 2]],
+    {},
+    {"heavy": 1},
+]
+"""A value of every JSON type (null, booleans, integers in and out of range, fractions,
+strings, lists and objects, empty and not), including ones that hash and compare equal to
+a valid value (1 == 1.0 == True) and ones that cannot be hashed."""
+
+
+OWN_TYPES: dict[str, tuple[type, ...]] = {
+    "jointly": (bool,),
+    "requester": (type(None),),  # a declaration's requester may be null
+    "partner": (type(None),),
+    **{f: (int,) for f in ("tick", "value", "strength", "remaining", "version")},
+}
+"""The JSON types a field may have besides a string: a value of its own type may be refused
+for what it says with another field (a declaration jointly with no requester)."""
+
+
+@pytest.mark.parametrize("shape", SHAPES, ids=lambda s: f"{s['kind']}-{'-'.join(s)}")
+def test_every_field_of_every_line_refuses_a_value_of_the_wrong_type(
+    shape: dict[str, object],
+) -> None:
+    """Section 5: a line's fields of the wrong JSON type (every field of every shape of line,
+    every JSON type) are refused in one LogError naming the line and the field; never another
+    exception. A value that is not a string never reaches a lookup, a comparison or a sum
+    unchecked: its refusal names that very field."""
+    header, end = SHAPES[0], SHAPES[-1]
+    for field in shape:
+        for value in WRONG_TYPES:
+            line = {**shape, field: value}
+            if shape is header:
+                lines, number = [line, end], 1
+            elif shape is end:
+                lines, number = [header, line], 2
+            else:
+                lines, number = [header, line, end], 2
+            try:
+                parse_log(text(*lines), TWO, "fuzz.jsonl")
+            except LogError as e:
+                message = str(e)
+                assert message.startswith(f"fuzz.jsonl:{number}: "), (field, value, message)
+                if not isinstance(value, (str, *OWN_TYPES.get(field, ()))):
+                    assert message.startswith(f"fuzz.jsonl:{number}: {field}: "), message
+            # Anything but a LogError escapes and fails the test: that is the point.
+
+
+@pytest.mark.parametrize("shape", SHAPES[1:-1], ids=lambda s: f"{s['kind']}-{'-'.join(s)}")
+def test_the_oracle_fed_a_wrong_type_refuses_it_as_the_reader_does(
+    shape: dict[str, object],
+) -> None:
+    """Section 5 and spec/conformance.md section 4: ``Oracle.feed`` takes the same JSON
+    objects and refuses the same values with the same words, numbering the lines as a file
+    does (the header is line 1): every field, every JSON type, a LogError or nothing."""
+    for field in shape:
+        for value in WRONG_TYPES:
+            line = {**shape, field: value}
+            try:
+                parse_log(text(SHAPES[0], line, SHAPES[-1]), TWO, "fuzz.jsonl")
+                read = None
+            except LogError as e:
+                read = str(e).removeprefix("fuzz.jsonl:")
+            try:
+                Oracle(TWO).feed(line)
+                fed = None
+            except LogError as e:
+                fed = str(e).removeprefix("line ")
+            if field == "kind" and read is not None and fed is not None:
+                # A file's line may be a header or an end too; the oracle is fed events.
+                read, fed = read.split(" (expected")[0], fed.split(" (expected")[0]
+            assert fed == read, (field, value)
+
+
+def test_the_oracle_refuses_a_header_or_an_end_of_the_wrong_type() -> None:
+    """Section 5: the header's ``complete`` and ``gaps`` given to ``Oracle``, and the end tick
+    given to ``finish``, are refused as in a log, naming the field."""
+    said: list[str] = []
+    for value in WRONG_TYPES:
+        for field in ("complete", "gaps"):
+            if not isinstance(value, (list, dict, str)):
+                continue  # not iterable: not a value that the Iterable arguments can be
+            try:
+                Oracle(TWO, **{field: value})  # type: ignore[arg-type]
+            except LogError as e:
+                said.append(str(e))
+                assert said[-1].startswith(f"header: {field}: "), said[-1]
+        try:
+            Oracle(TWO).finish(value)  # type: ignore[arg-type]
+        except LogError as e:
+            said.append(str(e))
+            assert said[-1].startswith("end: "), said[-1]
+    assert len(said) > len(WRONG_TYPES), "most of them are refused"
+
+
+@pytest.mark.parametrize(
+    ("line", "said"),
+    [
+        ({**REQUEST, "type": {"heavy": 1}}, "run.jsonl:2: type: expected 'heavy' or 'fault'"),
+        (
+            {**REQUEST, "kind": "bogus"},
+            "run.jsonl:2: kind: unknown event kind 'bogus' (expected one of header, send,",
+        ),
+        ({**REQUEST, "tick": [1]}, "run.jsonl:2: tick: expected a whole number, found [1]"),
+    ],
+    ids=["type-object", "unknown-kind", "tick-list"],
+)
+def test_conform_refuses_a_wrong_type_with_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], line: dict[str, object], said: str
+) -> None:
+    """Section 5: on the command line, a value of the wrong type is one line on stderr and
+    exit 2 (bad input), never a traceback and exit 1 (which a script reads as diverges)."""
+    log = tmp_path / "run.jsonl"
+    log.write_bytes(text(HEADER, line, {"tick": 9, "kind": "end"}))
+    code = main(["conform", str(SCENARIO_DIR / "two-robots-one-heavy.yaml"), str(log)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1, err
+    assert f"error: {log.parent}/{said}" in err, err
+
+
+def test_a_repeated_key_deep_down_is_named_in_one_readable_line() -> None:
+    """spec/event-log.md section 5: the path of a repeated key is cut in the middle to
+    MAX_PATH characters (its start and the object that repeats the key are kept), and so is
+    a long key: a 300-deep nesting is not a 1.9 KB line."""
+    deep = '{"x": 1, "x": 2}'
+    for _ in range(300):
+        deep = f'{{"abcde": {deep}}}'
+    line = text(HEADER).decode() + deep.replace('{"abcde"', '{"tick": 1, "abcde"', 1) + "\n"
+    message = error(line.encode())
+    where = message.removeprefix("run.jsonl:2: ").removesuffix(": field 'x' appears twice")
+    assert len(where) == MAX_PATH, message
+    assert where.startswith("abcde.abcde"), message
+    assert where.endswith(".abcde.abcde"), message
+    assert "..." in where
+    long_key = "k" * 500
+    with pytest.raises(Invalid) as raised:
+        strict_json(f'{{"{long_key}": 1, "{long_key}": 2}}')
+    assert len(str(raised.value)) <= MAX_PATH + len("field  appears twice"), str(raised.value)

@@ -26,6 +26,8 @@ from reference.scenario import REQUEST_TYPES, Scenario
 FORMAT = "help-alliance-events"
 VERSION = 1
 KINDS = ("send", "receive", "activate", "release", "found", "fault", "moved", "motivation")
+LINE_KINDS = ("header", *KINDS, "end")
+"""What a line of a log may be: the header, an event, the end (spec/event-log.md 1)."""
 COMPLETABLE = KINDS[:-1]
 """Kinds a header may declare complete: all but ``motivation`` (spec/event-log.md 3)."""
 MAX_LINE = 65536
@@ -170,12 +172,80 @@ _FIELDS: dict[str, dict[str, str]] = {
 }
 
 
-def _number(value: object, name: str, low: int) -> int:
+def _choice(value: object, name: str, options: tuple[str, ...]) -> str:
+    """``value`` if it is one of the strings ``options``: a value of another JSON type (a
+    list, an object, a number) is refused here, before it meets a lookup or a comparison."""
+    if not isinstance(value, str) or value not in options:
+        if len(options) == 2:
+            expected = f"{options[0]!r} or {options[1]!r}"
+        else:
+            expected = f"one of {', '.join(options)}"
+        raise Invalid(f"{name}: expected {expected}, found {quote(value, json=True)}")
+    return value
+
+
+def event_kind(obj: dict[str, Any], kinds: tuple[str, ...] = KINDS) -> str:
+    """The ``kind`` of a line, one of ``kinds`` (spec/event-log.md section 1)."""
+    if "kind" not in obj:
+        raise Invalid(f"kind: field 'kind' is missing (expected one of {', '.join(kinds)})")
+    kind = obj["kind"]
+    if not isinstance(kind, str) or kind not in kinds:
+        raise Invalid(
+            f"kind: unknown event kind {quote(kind, json=True)} (expected one of "
+            f"{', '.join(kinds)})"
+        )
+    return kind
+
+
+def whole_number(value: object, name: str, low: int) -> int:
+    """``value`` as a whole number in ``low``..10^9; true, 3.0 and "3" are refused."""
     if not isinstance(value, int) or isinstance(value, bool):
         raise Invalid(f"{name}: expected a whole number, found {quote(value, json=True)}")
     if not low <= value <= MAX_NUMBER:
         raise Invalid(f"{name}: expected a whole number in {low}..{MAX_NUMBER}, found {value}")
     return value
+
+
+_LISTS = (list, tuple, set, frozenset)  # a JSON list, or what a Python caller passes for one
+
+
+def complete_kinds(complete: object) -> frozenset[str]:
+    """A header's ``complete``: event kinds, no repeats, never ``motivation`` (section 3)."""
+    if not isinstance(complete, _LISTS):
+        raise Invalid(
+            f"complete: expected a list of event kinds, found {quote(complete, json=True)}"
+        )
+    kinds = list(complete)
+    for kind in kinds:
+        if kind == "motivation":
+            raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
+        if not isinstance(kind, str) or kind not in COMPLETABLE:
+            choices = ", ".join(COMPLETABLE)
+            raise Invalid(
+                f"complete: expected kinds among {choices}, found {quote(kind, json=True)}"
+            )
+    if len(set(kinds)) != len(kinds):
+        raise Invalid("complete: a kind is listed twice")
+    return frozenset(kinds)
+
+
+def gap_ranges(gaps: object) -> tuple[tuple[int, int], ...]:
+    """A header's ``gaps``: ``[first, last]`` tick ranges, none empty, none overlapping."""
+    if not isinstance(gaps, _LISTS):
+        raise Invalid(
+            f"gaps: expected a list of [first, last] ticks, found {quote(gaps, json=True)}"
+        )
+    ranges: list[tuple[int, int]] = []
+    for g in gaps:
+        if not isinstance(g, (list, tuple)) or len(g) != 2:
+            raise Invalid(f"gaps: expected [first, last] ticks, found {quote(g, json=True)}")
+        a, b = whole_number(g[0], "gaps", 1), whole_number(g[1], "gaps", 1)
+        if a > b:
+            raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
+        if any(a <= d and c <= b for c, d in ranges):
+            raise Invalid(f"gaps: [{a}, {b}] overlaps another gap")
+        ranges.append((a, b))
+    return tuple(sorted(ranges))
 
 
 class Reader:
@@ -214,12 +284,8 @@ class Reader:
                 raise Invalid(f"{what}: unexpected field {key!r} (expected only {allowed})")
 
     def message(self, obj: dict[str, Any], sender: int, what: str) -> Message:
-        kind = obj["message"]
-        if not isinstance(kind, str) or kind not in _MESSAGE:
-            raise Invalid(
-                f"message: expected one of {', '.join(_MESSAGE)}, found {quote(kind, json=True)}"
-            )
-        base = _FIELDS[obj["kind"]]
+        kind = _choice(obj["message"], "message", MESSAGE_KINDS)
+        base = _FIELDS[event_kind(obj)]
         self.fields(obj, {**base, **_MESSAGE[kind]}, f"{what} of {kind}")
         code = MESSAGE_KINDS.index(kind)
         if kind == "ready":
@@ -236,25 +302,21 @@ class Reader:
                 raise Invalid("jointly: a declaration for the sender's own task is never jointly")
             b = JOINTLY if obj["jointly"] else NONE
         elif kind == "request":
-            if obj["type"] not in REQUEST_TYPES:
-                raise Invalid(
-                    f"type: expected 'heavy' or 'fault', found {quote(obj['type'], json=True)}"
-                )
-            a, b = REQUEST_TYPES.index(obj["type"]), self.robot_or_none(obj["partner"], "partner")
+            rtype = _choice(obj["type"], "type", REQUEST_TYPES)
+            a, b = REQUEST_TYPES.index(rtype), self.robot_or_none(obj["partner"], "partner")
         elif kind in ("accept", "prepared"):
             a = self.robot(obj["requester"], "requester")
         elif kind == "start":
             a = self.robot(obj["helper"], "helper")
         if a == sender and kind != "request":
-            raise Invalid(f"{kind}: a robot never names itself ({self.scenario.robots[a].name})")
+            field = "helper" if kind == "start" else "requester"
+            raise Invalid(f"{field}: a robot never names itself in its {kind} ({obj[field]})")
         if kind == "request" and b == sender:
             raise Invalid("partner: a robot never names itself as its own helper")
         return Message(code, sender, box, a, b)
 
     def behaviour(self, obj: dict[str, Any], robot: int) -> int:
-        task = obj["task"]
-        if task not in ("push", "help"):
-            raise Invalid(f"task: expected 'push' or 'help', found {quote(task, json=True)}")
+        task = _choice(obj["task"], "task", ("push", "help"))
         box = self.box(obj["box"], "box")
         if task == "push":
             if "requester" in obj:
@@ -268,7 +330,7 @@ class Reader:
         return help_slot(self.scenario, box, k)
 
     def event(self, obj: dict[str, Any]) -> tuple[int, Event]:
-        kind = obj["kind"]
+        kind = event_kind(obj)
         table = _FIELDS[kind]
         if kind not in ("send", "receive"):
             self.fields(obj, table, kind)
@@ -276,7 +338,7 @@ class Reader:
             for key in ("tick", "robot", "message"):
                 if key not in obj:
                     raise Invalid(f"{kind}: field {key!r} is missing")
-        tick = _number(obj["tick"], "tick", 1)
+        tick = whole_number(obj["tick"], "tick", 1)
         robot = self.robot(obj["robot"], "robot") if "robot" in table else NONE
         if kind == "send":
             return tick, Event(kind, robot, self.message(obj, robot, kind))
@@ -290,30 +352,26 @@ class Reader:
         if kind in ("activate", "release"):
             return tick, Event(kind, robot, slot=self.behaviour(obj, robot))
         if kind == "motivation":
-            value = _number(obj["value"], "value", 0)
+            value = whole_number(obj["value"], "value", 0)
             return tick, Event(kind, robot, slot=self.behaviour(obj, robot), value=value)
         if kind == "found":
             return tick, Event(kind, robot, box=self.box(obj["box"], "box"))
         if kind == "fault":
-            if obj["fault"] == "crash":
+            if _choice(obj["fault"], "fault", ("crash", "partial")) == "crash":
                 if "strength" in obj:
                     raise Invalid("strength: a crash has no strength")
                 return tick, Event(kind, robot)
-            if obj["fault"] != "partial":
-                raise Invalid(
-                    f"fault: expected 'crash' or 'partial', found {quote(obj['fault'], json=True)}"
-                )
             if "strength" not in obj:
                 raise Invalid("fault: field 'strength' is missing (a partial fault names it)")
-            return tick, Event(kind, robot, value=_number(obj["strength"], "strength", 0))
+            return tick, Event(kind, robot, value=whole_number(obj["strength"], "strength", 0))
         box = self.box(obj["box"], "box")
-        return tick, Event(kind, box=box, value=_number(obj["remaining"], "remaining", 0))
+        return tick, Event(kind, box=box, value=whole_number(obj["remaining"], "remaining", 0))
 
     def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
             raise Invalid(f"format: expected {FORMAT!r}, found {quote(obj['format'], json=True)}")
-        if _number(obj["version"], "version", 0) != VERSION:
+        if whole_number(obj["version"], "version", 0) != VERSION:
             raise Invalid(f"version: expected {VERSION}, found {quote(obj['version'], json=True)}")
         if obj["scenario"] != self.scenario.name:
             raise Invalid(
@@ -322,37 +380,7 @@ class Reader:
             )
         if "source" in obj and not isinstance(obj["source"], str):
             raise Invalid(f"source: expected text, found {quote(obj['source'], json=True)}")
-        complete = obj["complete"]
-        if not isinstance(complete, list):
-            raise Invalid(
-                f"complete: expected a list of event kinds, found {quote(complete, json=True)}"
-            )
-        for kind in complete:
-            if kind == "motivation":
-                raise Invalid("complete: motivation cannot be complete (spec/event-log.md 3)")
-            if kind not in COMPLETABLE:
-                choices = ", ".join(COMPLETABLE)
-                raise Invalid(
-                    f"complete: expected kinds among {choices}, found {quote(kind, json=True)}"
-                )
-        if len(set(complete)) != len(complete):
-            raise Invalid("complete: a kind is listed twice")
-        gaps = obj.get("gaps", [])
-        if not isinstance(gaps, list):
-            raise Invalid(
-                f"gaps: expected a list of [first, last] ticks, found {quote(gaps, json=True)}"
-            )
-        ranges: list[tuple[int, int]] = []
-        for g in gaps:
-            if not isinstance(g, list) or len(g) != 2:
-                raise Invalid(f"gaps: expected [first, last] ticks, found {quote(g, json=True)}")
-            a, b = _number(g[0], "gaps", 1), _number(g[1], "gaps", 1)
-            if a > b:
-                raise Invalid(f"gaps: [{a}, {b}] is empty (first > last)")
-            if any(a <= d and c <= b for c, d in ranges):
-                raise Invalid(f"gaps: [{a}, {b}] overlaps another gap")
-            ranges.append((a, b))
-        return frozenset(complete), tuple(sorted(ranges))
+        return complete_kinds(obj["complete"]), gap_ranges(obj.get("gaps", []))
 
 
 class LogReader:
@@ -429,7 +457,7 @@ class LogReader:
             raise Invalid("a second header line")
         if obj["kind"] == "end":
             self._reader.fields(obj, _FIELDS["end"], "end")
-            self.end, self.end_line = _number(obj["tick"], "tick", 0), number
+            self.end, self.end_line = whole_number(obj["tick"], "tick", 0), number
             if self.end < last_tick:
                 raise Invalid(
                     f"tick: the end tick {self.end} is before the last event's {last_tick}"
@@ -488,9 +516,7 @@ def _object(raw: bytes, length: int) -> dict[str, Any]:
         raise Invalid(f"not JSON: {e.msg} at column {e.colno}") from None
     if not isinstance(obj, dict):
         raise Invalid(f"expected a JSON object, found {type(obj).__name__}")
-    if not isinstance(obj.get("kind"), str) or obj["kind"] not in _FIELDS:
-        kinds = ", ".join(_FIELDS)
-        raise Invalid(f"kind: expected one of {kinds}, found {quote(obj.get('kind'), json=True)}")
+    event_kind(obj, LINE_KINDS)
     return obj
 
 

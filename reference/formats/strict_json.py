@@ -20,9 +20,22 @@ def field_path(where: str, key: str) -> str:
     return f"{where}[{key!r}]"
 
 
+MAX_PATH = 60
+"""A field path longer than this is cut in the middle: a message is one readable line."""
+
+
+def cut_path(path: str) -> str:
+    """``path`` as a message gives it, at most ``MAX_PATH`` characters: its start and its end
+    (the object that repeats the key), the middle elided."""
+    if len(path) <= MAX_PATH:
+        return path
+    tail = MAX_PATH * 2 // 3
+    return f"{path[: MAX_PATH - tail - 3]}...{path[-tail:]}"
+
+
 class _Twice(Invalid):
     def __init__(self, key: str) -> None:
-        super().__init__(f"field {key!r} appears twice")
+        super().__init__(f"field {cut_path(repr(key))} appears twice")
         self.key = key
 
 
@@ -83,7 +96,7 @@ def strict_json(text: str) -> Any:
         # The hook sees an object's pairs, not where the object is: a second parse marks
         # the objects that repeat a key, and a walk finds the first (a failed read only).
         where = _twice_at(text)
-        raise Invalid(f"{where}: {twice}" if where else str(twice)) from None
+        raise Invalid(f"{cut_path(where)}: {twice}" if where else str(twice)) from None
     except json.JSONDecodeError:
         raise
     except (ValueError, RecursionError):
