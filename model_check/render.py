@@ -129,10 +129,13 @@ def conform_text(report: ConformReport) -> list[str]:
             f"{log}: unknown: a bound was hit ({verdict.bound}); judged up to tick {verdict.ticks}"
         ]
     ends = "1 model state" if verdict.end_states == 1 else f"{verdict.end_states} model states"
+    widest = f"widest search {verdict.widest} states"
+    if verdict.depth_first is not None:  # that tick's frontier was never held whole
+        widest = f"widest search at least {verdict.widest} states, depth first from tick "
+        widest += str(verdict.depth_first)
     return [
         f"{log}: conforms: {verdict.ticks} ticks, a run of the model explains every line "
-        f"({ends} at the end; widest search {verdict.widest} states, {verdict.steps} model "
-        f"steps, {verdict.seconds:.2f} s)"
+        f"({ends} at the end; {widest}, {verdict.steps} model steps, {verdict.seconds:.2f} s)"
     ]
 
 
@@ -146,6 +149,7 @@ def conform_json(report: ConformReport) -> str:
             "ticks": v.ticks,
             "end_states": v.end_states,
             "widest_frontier": v.widest,
+            "depth_first_from": v.depth_first,
             "model_steps": v.steps,
             "seconds": round(v.seconds, 3),
             "divergence": _divergence(v.divergence) if v.divergence else None,

@@ -15,6 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from model_check import render
+from model_check.cli import conform as conform_cli
 from model_check.cli import main
 from model_check.conformance import oracle as oracle_module
 from model_check.conformance.explain import divergence_lines
@@ -22,13 +24,14 @@ from model_check.conformance.oracle import (
     Divergence,
     Oracle,
     _deliverable,
-    _judge,
     _may_match,
-    _Tally,
     conform,
 )
+from model_check.conformance.tally import Tally
+from model_check.conformance.tally import judge as judge_step
 from model_check.conformance.vectors import FOLDER, manifest, vectors
-from model_check.engine import Bounds
+from model_check.engine import Bounds, default_memory_mib
+from model_check.report import ConformReport
 from model_check.strategies import event_logs, runs, scenarios
 from reference.errors import LogError
 from reference.formats.event_log import COMPLETABLE, Line, dumps, open_log, parse_log, read_log
@@ -44,6 +47,13 @@ EXPECTED = [json.loads(x) for x in (FOLDER / "expected.jsonl").read_text().split
 SCENARIOS = {p.stem: load_scenario(p) for p in sorted(SCENARIO_DIR.glob("*.yaml"))}
 THREE = SCENARIOS["three-robots-one-heavy"]
 FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def tally(lines: list[Line]) -> Tally:
+    out = Tally()
+    for ln in lines:
+        out.add(ln.number, ln.event)
+    return out
 
 
 def judge(scenario: Scenario, lines: list[dict[str, Any]], bounds: Bounds = Bounds()) -> Any:
@@ -126,6 +136,67 @@ def test_a_wrong_factor_is_named_with_the_factors_of_equation_1() -> None:
     assert any("equation (1)" in w and "theta = 6" in w for w in d.why)
 
 
+LATER_LINES = {
+    "motivation": {
+        "kind": "motivation",
+        "task": "help",
+        "box": "b0",
+        "requester": "r0",
+        "value": 6,
+    },
+    "receive": {"kind": "receive", "from": "r0", "message": "start", "box": "b0", "helper": "r1"},
+    "send": {"kind": "send", "message": "prepared", "box": "b0", "requester": "r0"},
+}
+
+
+@pytest.mark.parametrize("before", [False, True], ids=["after-the-fault", "before-the-fault"])
+@pytest.mark.parametrize("kind", sorted(LATER_LINES))
+def test_a_crash_and_another_line_of_the_robot_in_its_tick_are_named_as_the_conflict(
+    kind: str, before: bool
+) -> None:
+    """spec/conformance.md section 3 and D32: the log says r1 crashed at tick 9 and has another
+    line of r1 at tick 9 (in either order). No run has both; the reason given is that
+    conflict, with both lines, never a copy in flight or the fault's window."""
+    crash = SCENARIOS["two-robots-one-heavy-crash"]
+    lines = _full_log(crash, 1)
+    at = next(i for i, x in enumerate(lines) if x["kind"] == "fault")
+    assert (lines[at]["tick"], lines[at]["robot"], lines[at]["fault"]) == (9, "r1", "crash")
+    lines.insert(at if before else at + 1, {"tick": 9, "robot": "r1", **LATER_LINES[kind]})
+    fault, other = (at + 2, at + 1) if before else (at + 1, at + 2)
+    d = judge(crash, lines).divergence
+    assert d is not None
+    assert d.tick == 9
+    assert d.line in (fault, other)
+    assert len(d.why) == 1, d.why
+    assert d.why[0].startswith(f"the log says r1 crashed in this tick (line {fault}) and also")
+    assert f"(line {other}): a robot that crashes shows its fault and nothing else" in d.why[0]
+    assert "D32" in d.why[0]
+
+
+@pytest.mark.parametrize(
+    ("log", "periodic"),
+    [
+        ("two-robots-one-heavy.never-rebroadcast.jsonl", True),
+        ("four-robots-one-heavy.two-helpers.jsonl", False),
+        ("three-robots-partial-fault.never-rebroadcast.jsonl", False),
+    ],
+    ids=["a-request-not-repeated", "prepared-when-a-search-ends", "request-naming-a-new-partner"],
+)
+def test_the_period_is_given_as_the_reason_only_where_the_period_decides(
+    log: str, periodic: bool
+) -> None:
+    """spec/conformance.md section 3 and D13: the note that a robot re-broadcasts its phase's
+    message every period comes only with a message the period decides (the robot stays in its
+    phase, and the message is that phase's), not with one a transition sends: a preparation
+    report when a search ends, a request naming a new partner."""
+    scenario = SCENARIOS[log.split(".")[0]]
+    verdict = conform(scenario, read_log(FOLDER / log, scenario))
+    assert verdict.divergence is not None
+    assert "sent" in verdict.divergence.says
+    notes = [w for w in verdict.divergence.why if "re-broadcasts its phase's message" in w]
+    assert len(notes) == int(periodic), verdict.divergence.why
+
+
 def test_an_event_after_the_mission_is_a_divergence() -> None:
     lines = _full_log(SCENARIOS["two-robots-one-heavy"], 1)
     end = lines[-1]["tick"]
@@ -197,7 +268,7 @@ def test_the_silent_skip_gives_the_frontier_of_every_tick(name: str, complete: l
     sc = SCENARIOS[name]
     for end in (1, 9, 40, 97):
         stepped = Oracle(sc, complete)
-        stepped._file(1, end, [], 1.5)
+        stepped._file(1, end, Tally(), 1.5)
         diverged = None
         try:
             while stepped.tick < end:
@@ -209,6 +280,32 @@ def test_the_silent_skip_gives_the_frontier_of_every_tick(name: str, complete: l
         assert (verdict.divergence.tick if verdict.divergence else None) == diverged, end
         if diverged is None:
             assert list(skipped.frontier) == list(stepped.frontier), end
+
+
+@pytest.mark.parametrize("wide", [4, 50])
+def test_the_widest_frontier_counts_the_tick_that_goes_depth_first(wide: int) -> None:
+    """spec/conformance.md section 2, "The search", and the fields of --json: once a tick's
+    frontier passes ``wide`` the oracle goes depth first; the widest frontier it reports is
+    then at least ``wide + 1`` (that tick's, never held whole) and says so, not the one of
+    a tick before or the one state a depth-first run holds per tick."""
+    sc = SCENARIOS["two-robots-one-heavy-lossy"]
+    log = read_log(FOLDER / "two-robots-one-heavy-lossy.seed3.sends-only.jsonl", sc)
+
+    def run(wide: int) -> Any:
+        oracle = Oracle(sc, log.complete, log.gaps, wide=wide)
+        for line in log.lines:
+            oracle.feed(line)
+        return oracle.finish(log.end, log.end_line)
+
+    breadth, depth = run(10**6), run(wide)
+    assert (breadth.status, breadth.depth_first) == ("conforms", None)
+    assert depth.status == "conforms"
+    assert depth.depth_first is not None
+    assert wide < depth.widest <= breadth.widest
+    report = ConformReport("run.jsonl", sc.name, depth)
+    assert json.loads(render.conform_json(report))["depth_first_from"] == depth.depth_first
+    said = f"widest search at least {depth.widest} states, depth first from tick "
+    assert said + str(depth.depth_first) in render.conform_text(report)[0]
 
 
 # --- section 2, "Reading and memory" and "Bounds": a log judged as it is read ------------------
@@ -292,12 +389,41 @@ def test_breadth_first_the_oracle_holds_a_few_ticks_of_a_long_log(tmp_path: Path
         assert ticks <= 2 * oracle._memory
 
 
+def test_the_tick_being_read_is_held_as_its_tally_not_its_lines() -> None:
+    """spec/event-log.md section 5 and spec/conformance.md section 2, "Reading and memory":
+    the oracle keeps, of the tick being read, each distinct event once with its count and
+    its line numbers as runs, never the lines: 30,000 identical lines, then 30,000 that
+    alternate between two events, hold one run and then 15,000 runs of each (what each
+    costs in bytes is the measurement's in the spec, not a test's). The verdict and the line
+    it names are those of the lines themselves."""
+    sc = SCENARIOS["two-robots-one-heavy"]
+    header = _full_log(sc, 1)[0]
+    r1 = {**MOTIVATION, "robot": "r1"}
+    oracle = Oracle(sc, header["complete"], header["gaps"])
+    for _ in range(30000):
+        oracle.feed(MOTIVATION)
+    held = oracle._open
+    assert held.count == 30000
+    assert [(r.count, len(r.starts)) for r in held.events.values()] == [(30000, 1)]
+    for i in range(30000):
+        oracle.feed(r1 if i % 2 else MOTIVATION)
+    assert held.count == 60000
+    assert [(r.count, len(r.starts)) for r in held.events.values()] == [
+        (45000, 15000),
+        (15000, 15000),
+    ]
+    runs = held.events[Event("motivation", 0, slot=0, value=2)]
+    assert [runs.nth(k) for k in (0, 29999, 30000, 30001)] == [2, 30001, 30002, 30004]
+    verdict = oracle.finish(1)
+    assert verdict.status == "conforms", verdict
+
+
 # --- section 3: lines count as a multiset -----------------------------------------------------
 def _literal(
     events: list[Event], after: State, lines: list[Line], complete: set[str], after_block: float
 ) -> list[tuple[float, str, Event]]:
     """Every disagreement of a step with a tick's lines as section 3 words it, line by line in
-    file order: the test's own reading of the rule, to hold ``_judge`` to."""
+    file order: the test's own reading of the rule, to hold ``tally.judge`` to."""
     produced = Counter(events)
     out: list[tuple[float, str, Event]] = []
     for ln in lines:
@@ -345,7 +471,7 @@ def test_a_step_fails_at_the_first_line_it_does_not_produce(data: st.DataObject)
     after_block = len(lines) + 1.5
     for events, after in steps:
         literal = _literal(events, after, lines, complete, after_block)
-        failure, wrong = _judge(events, after, _Tally(lines), complete, after_block, False)
+        failure, wrong = judge_step(events, after, tally(lines), complete, after_block, False)
         assert wrong == len(literal)
         got = None if failure is None else (failure.position, failure.problem, failure.event)
         assert got == (literal[0] if literal else None)
@@ -371,9 +497,11 @@ def test_identical_lines_are_judged_as_one_event() -> None:
     assert many.divergence is not None
     assert divergence_lines(many.divergence) == divergence_lines(two.divergence)
     assert many.divergence.line == at + 2
-    tally = _Tally(copied)
-    assert len(tally.numbers) == 1
-    assert tally.numbers[copied[0].event] == [ln.number for ln in copied]
+    counted = tally(copied)
+    assert list(counted.events) == [copied[0].event]
+    runs = counted.events[copied[0].event]
+    assert [runs.nth(k) for k in range(runs.count)] == [ln.number for ln in copied]
+    assert len(runs.starts) == 1, "consecutive lines are one run, however many"
 
 
 # --- section 4: the API ----------------------------------------------------------------------
@@ -392,6 +520,9 @@ def test_feed_raises_at_the_tick_that_has_no_run() -> None:
     assert raised is not None
     assert raised.tick == row["tick"]
     assert line["tick"] == row["tick"] + 1, "raised when the next tick began"
+    read = conform(THREE, read_log(FOLDER / row["log"], THREE)).divergence
+    assert read is not None
+    assert raised.line == read.line, "fed or read from the file, lines are counted alike"
     good = Oracle(THREE)
     for line in _full_log(THREE, 2)[1:-1]:
         good.feed(line)
@@ -401,8 +532,17 @@ def test_feed_raises_at_the_tick_that_has_no_run() -> None:
 
 
 def test_feed_refuses_malformed_events() -> None:
+    """spec/conformance.md section 4: ``feed`` refuses a line as ``conform`` refuses it in a
+    file, numbered as in a file (the header is line 1, the first event fed line 2)."""
+    fresh = Oracle(THREE)
+    with pytest.raises(
+        LogError, match=r"^line 2: kind: unknown event kind 'bogus' \(expected one of send, "
+    ):
+        fresh.feed({"tick": 1, "kind": "bogus"})
+    with pytest.raises(LogError, match=r"^line 3: kind: expected an event, found the end line$"):
+        fresh.feed({"tick": 1, "kind": "end"})
     oracle = Oracle(THREE)
-    with pytest.raises(LogError, match="robot: expected a robot"):
+    with pytest.raises(LogError, match=r"^line 2: robot: expected a robot"):
         oracle.feed({"tick": 1, "kind": "found", "robot": "r7", "box": "b0"})
     oracle.feed(
         {"tick": 2, "kind": "motivation", "robot": "r0", "task": "push", "box": "b0", "value": 4}
@@ -521,6 +661,9 @@ VALUES = st.one_of(
     st.integers(0, 8),
     st.none(),
     st.booleans(),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.lists(st.sampled_from(["heavy", "r0", 1]), max_size=2),  # type confusion: unhashable
+    st.dictionaries(st.sampled_from(["heavy", "r0"]), st.none(), max_size=1),
 )
 
 
@@ -596,6 +739,27 @@ def test_conform_exit_codes_json_and_itf(tmp_path: Path) -> None:
     assert cut.returncode == 2
     assert "cut.jsonl:" in cut.stderr
     assert "Traceback" not in cut.stderr
+
+
+def test_conform_bounds_its_memory_at_1024_mib_unless_told(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """spec/conformance.md section 2, "Bounds": without --max-memory, conform stops at 1024 MiB
+    resident (or check's default where that is less); --max-memory sets it."""
+    asked: list[Bounds] = []
+
+    def judged(scenario: str, log: str, bounds: Bounds) -> Any:
+        asked.append(bounds)
+        verdict = oracle_module.ConformVerdict("conforms", 0, 1, 1, 0, 0.0)
+        return ConformReport(log, "s", verdict)
+
+    monkeypatch.setattr(conform_cli.commands, "conform_file", judged)
+    for extra in ([], ["--max-memory", "5000"]):
+        assert main(["conform", "s.yaml", "run.jsonl", *extra]) == 0
+    capsys.readouterr()
+    machine = default_memory_mib()
+    assert asked[0].max_memory_mib == min(1024, machine if machine is not None else 1024)
+    assert asked[1].max_memory_mib == 5000
 
 
 def test_a_header_number_written_as_a_fraction_is_refused(tmp_path: Path) -> None:

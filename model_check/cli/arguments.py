@@ -52,13 +52,18 @@ MAX_SECONDS = 1e9
 """About 31 years: more is no bound (and overflows the bench's interval timer)."""
 
 
-def add_bounds(command: argparse.ArgumentParser, states: str) -> None:
-    """The explorer's bounds, shared by check and conform (spec/checking.md section 1)."""
+def add_bounds(
+    command: argparse.ArgumentParser,
+    states: str,
+    memory: str = "the size at start plus 80%% of the memory available",
+) -> None:
+    """The explorer's bounds, shared by check and conform (spec/checking.md section 1);
+    ``memory`` says what ``--max-memory`` is when not given."""
     command.add_argument("--max-states", type=positive, metavar="N", help=states)
     command.add_argument("--max-seconds", type=seconds, metavar="S")
     command.add_argument(
         "--max-memory",
         type=positive,
         metavar="MIB",
-        help="resident size bound (default: the size at start plus 80%% of the memory available)",
+        help=f"resident size bound (default: {memory})",
     )

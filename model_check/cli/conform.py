@@ -6,6 +6,13 @@ import argparse
 
 from model_check import commands, render
 from model_check.cli.arguments import Parser, add_bounds
+from model_check.engine import default_memory_mib
+
+MEMORY_MIB = 1024
+"""conform's default memory bound, lower than check's (80% of the memory available): judged
+as it is read, a log takes the oracle some 45 MiB, however long (spec/conformance.md section
+2, "Reading and memory"); only a search through what a log leaves out grows, and one that
+outgrows this is better ended as unknown than left to take the machine a CI job shares."""
 
 
 def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
@@ -20,11 +27,16 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     con.add_argument("scenario", help="the scenario YAML the run used")
     con.add_argument("log", help="an event log (JSON Lines), or an ITF trace named *.itf.json")
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
-    add_bounds(con, "model steps to try")
+    add_bounds(
+        con,
+        "model steps to try",
+        f"{MEMORY_MIB} MiB, or the size at start plus 80%% of the memory available if less",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    bounds = commands.bounds(args.max_states, None, args.max_seconds, args.max_memory)
+    memory = args.max_memory or min(m for m in (MEMORY_MIB, default_memory_mib()) if m)
+    bounds = commands.bounds(args.max_states, None, args.max_seconds, memory)
     report = commands.conform_file(args.scenario, args.log, bounds)
     print(render.conform_json(report) if args.json else "\n".join(render.conform_text(report)))
     return report.exit_code

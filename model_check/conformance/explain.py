@@ -12,11 +12,9 @@ from typing import TYPE_CHECKING
 
 from reference.model import (
     ACCEPT,
-    DECLARE,
     IDLE,
     NONE,
     PHASES,
-    PREPARED,
     PUSHING_PHASES,
     REQUEST,
     SEARCH_PHASES,
@@ -25,18 +23,21 @@ from reference.model import (
     Factors,
     ImpatienceReset,
     Message,
+    RobotState,
     SensoryFeedback,
     search_window,
     slot_name,
     slot_task,
     step,
 )
+from reference.model.robot import periodic_message
 from reference.observe import Event
 from reference.scenario import Scenario
 from reference.timeline import describe_factors, describe_message
 
 if TYPE_CHECKING:
-    from model_check.conformance.oracle import Divergence, Node, _Candidate, _Failure
+    from model_check.conformance.oracle import Divergence, Node, _Candidate
+    from model_check.conformance.tally import Failure, Tally
 
 
 def divergence_lines(d: Divergence) -> list[str]:
@@ -92,7 +93,7 @@ def _same_subject(a: Event, b: Event) -> bool:
     return a.kind == b.kind
 
 
-def alternatives(sc: Scenario, ev: Event, tried: list[_Candidate], failure: _Failure) -> list[str]:
+def alternatives(sc: Scenario, ev: Event, tried: list[_Candidate], failure: Failure) -> list[str]:
     """What the runs of the model do there instead: the same robot's events of the same sort,
     over every candidate step of the tick (at most eight variants)."""
     seen: list[str] = []
@@ -127,18 +128,27 @@ def _nothing(sc: Scenario, ev: Event) -> str:
     return f"{who} {what}"
 
 
-def reasons(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
+def reasons(sc: Scenario, cand: _Candidate, failure: Failure, lines: Tally) -> list[str]:
     """The model's reasons, from the candidate step that got furthest (its factors of
-    equation (1), its handshake phase, the channel before the tick)."""
+    equation (1), its handshake phase, the channel before the tick); ``lines`` are the
+    tick's, for a conflict among them that no step can explain."""
     ev = failure.event
     before = cand.node.state
     if failure.problem == "over":
         return ["the model takes no step from a terminal state (spec/model.md section 5)"]
+    conflict = _crash_conflict(sc, ev.robot, lines)
+    if conflict:
+        return conflict
     if cand.choice is None:
         return []
     why: list[str] = []
     if ev.robot != NONE and not before.alive[ev.robot]:
         return [f"{sc.robots[ev.robot].name} crashed earlier; a crashed robot does nothing"]
+    if ev.robot != NONE and ev.kind != "fault" and not cand.after.alive[ev.robot]:
+        return [
+            f"{sc.robots[ev.robot].name} crashes in this tick in the run that gets furthest; "
+            "a robot that crashes has no event after its fault (D32)"
+        ]
     record: list[tuple[int, Factors]] = []
     step(sc, before, cand.choice, record)
     if ev.kind in ("activate", "release", "motivation"):
@@ -157,7 +167,7 @@ def reasons(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
         else:
             after = cand.after.robots[ev.robot]
             why.append(f"and {_doing(sc, after.behaviour, after.phase)} after it")
-            if r.behaviour != IDLE and ev.msg.kind in (REQUEST, DECLARE, PREPARED):
+            if _periodic(sc, ev.robot, r, after, ev.msg):
                 p = sc.robots[ev.robot].params
                 period = p.request_period if ev.msg.kind == REQUEST else p.broadcast_period
                 why.append(
@@ -189,6 +199,42 @@ def reasons(sc: Scenario, cand: _Candidate, failure: _Failure) -> list[str]:
             why.append(f"the scenario has no fault of {sc.robots[ev.robot].name}")
         why.append("(spec/world.md section 5, D23)")
     return why
+
+
+def _crash_conflict(sc: Scenario, robot: int, lines: Tally) -> list[str]:
+    """The log says ``robot`` crashed in this tick and has another line of it in the same
+    tick: no run has both (a robot that crashes has its fault and no other event, D32), so
+    that is the reason, whichever of the two lines the furthest step fails at."""
+    if robot == NONE:
+        return []
+    crash = lines.events.get(Event("fault", robot))
+    others = [
+        (runs.starts[0], e)
+        for e, runs in lines.events.items()
+        if e.robot == robot and e.kind != "fault"
+    ]
+    if crash is None or not others:
+        return []
+    line, other = min(others)
+    return [
+        f"the log says {sc.robots[robot].name} crashed in this tick (line {crash.starts[0]}) "
+        f"and also that {describe_event(sc, other)} (line {line}): a robot that crashes shows "
+        "its fault and nothing else, in that tick or later (D32, spec/event-log.md 1.2)"
+    ]
+
+
+def _periodic(sc: Scenario, i: int, before: RobotState, after: RobotState, msg: Message) -> bool:
+    """Whether sending ``msg`` is up to robot ``i``'s period (D13): it is the message its
+    phase re-broadcasts, and the robot stays in that phase and behaviour through the tick. A
+    message a transition sends (a preparation report when a search ends, a request naming a
+    new partner) is not."""
+    if before.behaviour == IDLE or (before.behaviour, before.phase) != (
+        after.behaviour,
+        after.phase,
+    ):
+        return False
+    box, k = slot_task(sc, before.behaviour)
+    return msg == periodic_message(i, after.phase, box, k, after.rtype, after.partner)
 
 
 def _why_slot(

@@ -20,7 +20,6 @@ from bisect import bisect_left, bisect_right
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Set
 from dataclasses import dataclass
-from itertools import groupby
 from typing import Any
 
 from model_check.conformance.explain import (
@@ -29,10 +28,20 @@ from model_check.conformance.explain import (
     divergence_lines,
     reasons,
 )
+from model_check.conformance.tally import Failure, Tally, judge
 from model_check.counterexample import confirm, read_trace
 from model_check.engine import Bounds, rss_mib
-from reference.errors import HelpAllianceError, Invalid, LogError
-from reference.formats.event_log import COMPLETABLE, Line, Log, LogReader, Reader
+from reference.errors import HelpAllianceError, Invalid, LogError, quote
+from reference.formats.event_log import (
+    COMPLETABLE,
+    Line,
+    Log,
+    LogReader,
+    Reader,
+    complete_kinds,
+    gap_ranges,
+    whole_number,
+)
 from reference.model import (
     Choice,
     Copy,
@@ -89,27 +98,16 @@ class ConformVerdict:
     status: str
     ticks: int
     end_states: int  # distinct model states at the end of the runs found (0 unless conforms)
-    widest: int  # the largest frontier along the way
+    widest: int  # the largest frontier along the way (at least, once depth first)
     steps: int  # model steps taken
     seconds: float
     divergence: Divergence | None = None
     bound: str | None = None
+    depth_first: int | None = None  # the tick whose frontier passed ``wide``, if one did
 
     @property
     def exit_code(self) -> int:
         return {"conforms": 0, "diverges": 1}.get(self.status, 2)
-
-
-@dataclass
-class _Failure:
-    """Where one candidate step first disagrees with the log: the higher ``position`` the
-    further it got. ``position`` is a line number, or the last line of the tick + 0.5 for an
-    event the model has and a complete log lacks; ``line`` is then the next line."""
-
-    position: float
-    line: int
-    problem: str  # "unlogged", "missing", "value", "over"
-    event: Event
 
 
 @dataclass
@@ -118,38 +116,19 @@ class _Candidate:
     choice: Choice | None
     after: State
     events: list[Event]
-    failure: _Failure | None
+    failure: Failure | None
     wrong: int  # its disagreements with the tick's lines, the first being ``failure``
-
-
-class _Tally:
-    """The lines of one tick as the multiset rules 1 and 2 count them: each distinct event
-    with the numbers of its lines in file order, and the receptions and search ends they
-    claim. A step is judged against the distinct events, so a tick of 200,000 identical lines
-    costs it what a tick of one line does (spec/conformance.md section 3)."""
-
-    def __init__(self, lines: list[Line]) -> None:
-        self.numbers: dict[Event, list[int]] = {}
-        for ln in lines:
-            self.numbers.setdefault(ln.event, []).append(ln.number)
-        self.count = len(lines)
-        self.first = lines[0] if lines else None
-        self.receive: Counter[tuple[int, Message | None]] = Counter()
-        for ev, numbers in self.numbers.items():
-            if ev.kind == "receive":
-                self.receive[ev.robot, ev.msg] += len(numbers)
-        self.found = {ev.robot for ev in self.numbers if ev.kind == "found"}
 
 
 @dataclass(frozen=True)
 class _Block:
     """Ticks ``first..last`` filed together: one tick with its lines, or a silent stretch (no
     lines, the same complete kinds throughout), so a long empty stretch costs one record.
-    ``after_block`` is where a missing event of these ticks is placed (see ``_Failure``)."""
+    ``after_block`` is where a missing event of these ticks is placed (see ``Failure``)."""
 
     first: int
     last: int
-    lines: _Tally
+    lines: Tally
     after_block: float
     complete: frozenset[str]
 
@@ -179,8 +158,10 @@ class Oracle:
         wide: int = 4096,
     ) -> None:
         self.scenario = scenario
-        self.complete = frozenset(complete)
-        self.gaps = tuple(sorted(gaps))
+        try:  # the header's values, refused as the header's would be
+            self.complete, self.gaps = complete_kinds(tuple(complete)), gap_ranges(tuple(gaps))
+        except Invalid as e:
+            raise LogError(f"header: {e}") from None
         self._gap_ends = [b for _, b in self.gaps]
         self.bounds = bounds
         self.wide = wide
@@ -193,11 +174,11 @@ class Oracle:
         start = initial(scenario)
         self.frontier: dict[State, Node] = {start: Node(start, 0)}
         self.tick = 0  # the last tick judged eagerly
-        self.deferred = False  # the frontier grew wider than ``wide``
+        self.depth_first: int | None = None  # the tick whose frontier grew wider than ``wide``
         self._blocks: list[_Block] = []  # the ticks filed, in order
         self._firsts: list[int] = []  # their first ticks, to find a tick's block
         self._filed = 0  # the last tick whose lines are all in, judged or not
-        self._open: list[Line] = []  # lines of the tick still being fed
+        self._open, self._open_tick = Tally(), 0  # the lines of the tick still being fed
         self._next_line = 1
         self.widest = 1
         self.steps = 0
@@ -210,33 +191,40 @@ class Oracle:
         if isinstance(event, Line):
             line = event
         else:
-            self._next_line += 1
+            self._next_line += 1  # numbered as in a file, after the header (line 1)
             try:
-                if not isinstance(event, dict) or event.get("kind") in (None, "header", "end"):
-                    raise Invalid("expected an event object (not a header or an end)")
+                if not isinstance(event, dict):
+                    raise Invalid(f"expected an event object, found {quote(event, json=True)}")
+                if event.get("kind") in ("header", "end"):  # Oracle() and finish() take those
+                    raise Invalid(f"kind: expected an event, found the {event['kind']} line")
                 tick, ev = self._reader.event(event)
-            except (Invalid, KeyError, TypeError) as e:
-                raise LogError(f"event {self._next_line - 1}: {e}") from None
+            except Invalid as e:
+                raise LogError(f"line {self._next_line}: {e}") from None
             line = Line(self._next_line, tick, ev)
         self._fed += 1
         if self._fed % CHECK_EVERY == 0:  # reading takes time and memory too, judged or not
             self._check_clock(f"reading line {line.number} at tick {line.tick}")
-        last = self._open[-1].tick if self._open else self._filed
+        last = self._open_tick if self._open.count else self._filed
         if line.tick < last or line.tick <= self.tick:
             raise LogError(f"line {line.number}: tick {line.tick} goes back from tick {last}")
-        if self._open and line.tick > last:
+        if self._open.count and line.tick > last:
             self._close(line.tick - 1, line.number)
-        self._open.append(line)
+        self._open_tick = line.tick
+        self._open.add(line.number, line.event)
 
     def finish(self, end: int, end_line: int | None = None) -> ConformVerdict:
         """Judge every tick up to ``end``; the verdict. A divergence is returned, not raised;
-        ``LogError`` when a fed event lies past ``end``."""
-        beyond = [ln for ln in self._open if ln.tick > end]
-        if beyond:
-            raise LogError(f"line {beyond[0].number}: tick {beyond[0].tick} is past the end {end}")
+        ``LogError`` when a fed event lies past ``end`` or ``end`` is no end tick."""
+        try:
+            end = whole_number(end, "end", 0)
+        except Invalid as e:
+            raise LogError(str(e)) from None
+        if self._open.first is not None and self._open_tick > end:
+            first = self._open.first[0]
+            raise LogError(f"line {first}: tick {self._open_tick} is past the end {end}")
         try:
             self._close(end, end_line if end_line is not None else self._next_line + 1)
-            if self.deferred:
+            if self.depth_first is not None:
                 self._search(end)
         except Divergence as d:
             return self._verdict("diverges", divergence=d)
@@ -258,33 +246,33 @@ class Oracle:
             time.monotonic() - self._started,
             divergence,
             bound,
+            self.depth_first,
         )
 
     def _close(self, upto: int, next_line: int) -> None:
         """Every tick up to ``upto`` is fed whole: file its lines, judge them unless deferred."""
-        for tick, group in groupby(self._open, key=lambda ln: ln.tick):
-            lines = list(group)
-            self._file(self._filed + 1, tick - 1, [], lines[0].number - 0.5)
-            self._file(tick, tick, lines, lines[-1].number + 0.5)
-        self._file(self._filed + 1, upto, [], next_line - 0.5)
-        self._open = []
-        while not self.deferred and self.tick < self._filed:
+        if self._open.first is not None:
+            tick = self._open_tick
+            self._file(self._filed + 1, tick - 1, Tally(), self._open.first[0] - 0.5)
+            self._file(tick, tick, self._open, self._open.last + 0.5)
+        self._file(self._filed + 1, upto, Tally(), next_line - 0.5)
+        self._open = Tally()
+        while self.depth_first is None and self.tick < self._filed:
             block = self._block(self.tick + 1)
             if block.lines.count:
                 self._advance()
             else:
                 self._cross(block)
-        if not self.deferred:
+        if self.depth_first is None:
             # Breadth first, a tick judged is never looked at again: the oracle holds the lines
             # of the ticks still to judge, not the log.
             done = max(0, bisect_right(self._firsts, self.tick + 1) - 1)
             del self._blocks[:done], self._firsts[:done]
 
-    def _file(self, first: int, last: int, lines: list[Line], after_block: float) -> None:
+    def _file(self, first: int, last: int, tally: Tally, after_block: float) -> None:
         """File ticks ``first..last`` as blocks, split where a gap begins or ends."""
         if first > last:
             return
-        tally = _Tally(lines)
         t = first
         while t <= last:
             g = bisect_left(self._gap_ends, t)  # the first gap not over before t
@@ -306,7 +294,9 @@ class Oracle:
         t = self.tick + 1
         frontier = self._step_frontier(t)
         if frontier is None:
-            self.deferred = True
+            # The tick's frontier is not held whole, but it passed ``wide``: that much is known.
+            self.depth_first = t
+            self.widest = max(self.widest, self.wide + 1)
             return False
         self.frontier, self.tick = frontier, t
         self.widest = max(self.widest, len(frontier))
@@ -418,7 +408,7 @@ class Oracle:
         lines, after_block, complete = block.lines, block.after_block, block.complete
         self._check_bounds(t)
         if is_terminal(node.state):
-            failure, wrong = _judge([], node.state, lines, complete, after_block, True)
+            failure, wrong = judge([], node.state, lines, complete, after_block, True)
             yield _Candidate(node, None, node.state, [], failure, wrong)
             return
         memo: list[Memo] = [{} for _ in node.state.robots]
@@ -438,7 +428,7 @@ class Oracle:
             after = step(self.scenario, node.state, choice, memo=memo, sent=sent)
             self.steps += 1
             events = observe(self.scenario, node.state, choice, after, sent)
-            failure, wrong = _judge(events, after, lines, complete, after_block, False)
+            failure, wrong = judge(events, after, lines, complete, after_block, False)
             yield _Candidate(node, choice, after, events, failure, wrong)
 
     def _check_bounds(self, t: int) -> None:
@@ -478,7 +468,8 @@ class Oracle:
             "over": f"the log says {describe_event(sc, ev)}, after the mission ended",
         }[failure.problem]
         allowed = alternatives(sc, ev, tried, failure)
-        return Divergence(failure.line, t, says, allowed, reasons(sc, best, failure), len(frontier))
+        why = reasons(sc, best, failure, self._block(t).lines)
+        return Divergence(failure.line, t, says, allowed, why, len(frontier))
 
 
 def _deliverable(
@@ -522,51 +513,6 @@ def _may_match(
         return False
     found = set(choice.found)
     return found == wanted_found if "found" in complete else wanted_found <= found
-
-
-def _judge(
-    events: list[Event],
-    after: State,
-    lines: _Tally,
-    complete: Set[str],
-    after_block: float,
-    over: bool,
-) -> tuple[_Failure | None, int]:
-    """How one candidate step disagrees with the tick's lines (rules 1 and 2 of
-    spec/conformance.md section 2): the first disagreement in the order of the log, and how
-    many there are. Lines of one event are taken in file order, each matched while the step
-    has that event left, so the line that fails is the first the step has no event for."""
-    if over:
-        if lines.first is None:
-            return None, 0
-        first = lines.first.number
-        return _Failure(first, first, "over", lines.first.event), lines.count
-    produced = Counter(events)
-    failure: _Failure | None = None
-    wrong = 0
-    for ev, numbers in lines.numbers.items():
-        if ev.kind == "motivation":
-            if after.alive[ev.robot] and after.robots[ev.robot].m[ev.slot] == ev.value:
-                continue
-            at, problem = numbers[0], "value"
-            wrong += len(numbers)
-        else:
-            have = produced[ev]
-            produced[ev] = have - len(numbers)
-            if have >= len(numbers):
-                continue
-            at, problem = numbers[have], "unlogged"
-            wrong += len(numbers) - have
-        if failure is None or at < failure.line:
-            failure = _Failure(at, at, problem, ev)
-    for ev in events:
-        left = produced[ev]
-        if ev.kind in complete and left > 0:
-            wrong += left
-            produced[ev] = 0
-            if failure is None:
-                failure = _Failure(after_block, int(after_block + 0.5), "missing", ev)
-    return failure, wrong
 
 
 def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> ConformVerdict:
