@@ -173,6 +173,24 @@ def test_a_crash_and_another_line_of_the_robot_in_its_tick_are_named_as_the_conf
     assert "D32" in d.why[0]
 
 
+def test_a_line_of_a_robot_the_furthest_run_crashes_is_explained_by_the_crash() -> None:
+    """spec/conformance.md section 3 and D32: with faults not complete, a motivation line of r1
+    in the tick where the run that gets furthest crashes it is explained by that crash, not by
+    the factors of a robot that no longer has any ('nobody helps itself')."""
+    crash = SCENARIOS["two-robots-one-heavy-crash"]
+    lines = _full_log(crash, 1)
+    lines[0]["complete"].remove("fault")
+    at = next(i for i, x in enumerate(lines) if x["kind"] == "fault")
+    lines[at] = {"tick": 9, "robot": "r1", **LATER_LINES["motivation"], "value": 0}
+    d = judge(crash, lines).divergence
+    assert d is not None
+    assert (d.tick, d.line) == (9, at + 1)
+    assert d.why == [
+        "r1 crashes in this tick in the run that gets furthest, and a robot that crashes shows "
+        "its fault and nothing else (D32)"
+    ]
+
+
 @pytest.mark.parametrize(
     ("log", "periodic"),
     [

@@ -146,8 +146,8 @@ def reasons(sc: Scenario, cand: _Candidate, failure: Failure, lines: Tally) -> l
         return [f"{sc.robots[ev.robot].name} crashed earlier; a crashed robot does nothing"]
     if ev.robot != NONE and ev.kind != "fault" and not cand.after.alive[ev.robot]:
         return [
-            f"{sc.robots[ev.robot].name} crashes in this tick in the run that gets furthest; "
-            "a robot that crashes has no event after its fault (D32)"
+            f"{sc.robots[ev.robot].name} crashes in this tick in the run that gets furthest, "
+            "and a robot that crashes shows its fault and nothing else (D32)"
         ]
     record: list[tuple[int, Factors]] = []
     step(sc, before, cand.choice, record)
