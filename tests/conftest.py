@@ -4,15 +4,38 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from collections import deque
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from reference.model import Choice, State, initial, successors
 from reference.scenario import Box, Channel, Fault, Params, Robot, Scenario
 from reference.scenario_yaml import load_scenario
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "spec" / "scenarios"
 STANDARD = sorted(SCENARIO_DIR.glob("*.yaml"))
+
+FIXTURES = Path(__file__).resolve().parent / "scenarios"
+"""Scenarios that test one rule, outside the standard set (spec/scenarios/standard.json)."""
+
+
+def fixture(name: str) -> Scenario:
+    return load_scenario(FIXTURES / f"{name}.yaml")
+
+
+def transitions(sc: Scenario) -> Iterator[tuple[State, Choice, State]]:
+    """Every transition of the scenario's reachable graph, breadth first."""
+    start = initial(sc)
+    seen, queue = {start}, deque([start])
+    while queue:
+        state = queue.popleft()
+        for choice, after in successors(sc, state):
+            yield state, choice, after
+            if after not in seen:
+                seen.add(after)
+                queue.append(after)
 
 
 def make(

@@ -27,11 +27,12 @@ from reference.model import (
     State,
     help_slot,
     initial,
+    slot_task,
     step,
 )
 from reference.scenario import HEAVY, Box, Scenario
 
-from .conftest import make
+from .conftest import fixture, make, transitions
 
 SC = make(strengths=(2, 2, 2), boxes=(Box("b0", 3, 4, search=(1, 3)),))
 
@@ -134,3 +135,38 @@ def test_a_start_names_the_partner_only_of_a_request_still_live() -> None:
     assert heard.robots[2].req_partner[pair] == 1
     forgotten, _ = tick(initial(SC), (2, start))  # every request at its cap R: none held
     assert forgotten.robots[2].req_partner[pair] == NONE
+
+
+def test_a_requester_that_hears_a_lower_id_ask_for_its_box_takes_no_partner() -> None:
+    """D26, spec/model.md 3b ``offer``: in the fixture ``late-lower-requester`` r1 asks first
+    and r2 accepts it, then r0 asks for the same box. On every reachable transition in which a
+    waiting requester hears an acceptance or a preparation report naming it while a lower id's
+    request for its box is fresh (held from before, or heard earlier in the same sorted inbox),
+    it stays without a partner: the lower id takes the helper. And such a transition exists."""
+    sc = fixture("late-lower-requester")
+    guarded = 0
+    for before, choice, after in transitions(sc):
+        for i, r in enumerate(before.robots):
+            if r.phase != P_WAIT:
+                continue
+            box, tau = slot_task(sc, r.behaviour)[0], sc.robots[i].params.tau
+            inbox = [before.channel[k].msg for k in choice.deliver]
+            inbox = [
+                msg
+                for k, msg in zip(choice.deliver, inbox, strict=True)
+                if before.channel[k].receiver == i
+            ]
+            offers = [m for m in inbox if m.a == i and m.box == box]
+            lower = range(i)
+            fresh = any(r.req_age[box * sc.n + k] + 1 < tau for k in lower) or any(
+                m.kind == REQUEST and m.box == box and m.sender in lower for m in inbox
+            )
+            if (
+                fresh
+                and offers
+                and all(m.kind in (ACCEPT, PREPARED) for m in offers)
+                and not any(m.kind == READY and m.sender in lower for m in inbox)
+            ):
+                guarded += 1
+                assert after.robots[i].partner == NONE
+    assert guarded

@@ -52,12 +52,13 @@ def step(
     # 2. Channel
     inbox, held, lost = channel(state, choice, alive)
     # 3. Robots decide
+    # Each inbox is sorted already: the channel is sorted by receiver, then message (step 7),
+    # and step 2 appends in channel order (spec/model.md section 3, step 3).
     found = set(choice.found)
     outbox: list[Message] = []
     for i in range(len(robots)):
         if not alive[i]:
             continue
-        inbox[i].sort()
         if memo is None or record is not None:
             robots[i] = update(
                 scenario, rules, i, robots[i], inbox[i], strength[i], i in found, outbox, record

@@ -1,0 +1,62 @@
+"""Rules of the world that no standard scenario exercises (spec/world.md sections 4 and 5,
+D23): each test explores a fixture of ``tests/scenarios/`` whole, where the rule decides what
+happens, and checks the rule on every reachable transition. A held-out mutation campaign
+changed each of these rules without any other test noticing (docs/mutation.md)."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from model_check.strategies import runs, scenarios
+from reference.model import initial
+
+from .conftest import fixture, transitions
+
+
+def test_a_second_partial_fault_never_raises_strength() -> None:
+    """spec/world.md section 5, D23: a partial fault sets ``min(strength, fault.strength)``.
+    r0 falls to 1, then a second fault to 2 leaves it at 1: on no transition does a strength
+    rise, and the second fault does happen."""
+    sc = fixture("two-partial-faults-one-robot")
+    second_fired = False
+    for before, choice, after in transitions(sc):
+        assert all(a <= b for a, b in zip(after.strength, before.strength, strict=True))
+        if 1 in choice.faults:
+            second_fired = True
+            assert after.strength[0] == 1
+    assert second_fired
+
+
+def test_copies_to_a_crashed_robot_vanish_over_a_delayed_channel() -> None:
+    """spec/world.md section 4, "Crashed receivers": a copy whose receiver has crashed (in
+    this tick or before) vanishes, is never held and costs no loss budget. Every copy waits
+    one tick here, so r1 crashes with copies to it in flight."""
+    sc = fixture("crash-over-delayed-channel")
+    in_flight_at_crash = False
+    for before, choice, after in transitions(sc):
+        assert all(after.alive[c.receiver] for c in after.channel)
+        if choice.faults and any(c.receiver == 1 for c in before.channel):
+            in_flight_at_crash = True
+        # Only the loss of a copy to a robot still alive spends the budget.
+        lost = sum(1 for k in choice.lose if after.alive[before.channel[k].receiver])
+        assert after.losses_left == before.losses_left - lost
+    assert in_flight_at_crash
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_the_channel_is_sorted_so_each_inbox_is_read_in_order(data: st.DataObject) -> None:
+    """spec/world.md section 4, "Inbox order", and spec/model.md section 3, steps 2, 3 and 7:
+    the channel of every state is sorted by ``(receiver, msg, age)``, so the copies a tick
+    delivers to one robot, taken in channel order, are in ascending order of their messages
+    (the order a robot reads its inbox in, handshake.md section 3)."""
+    sc = data.draw(scenarios())
+    before = initial(sc)
+    for choice, after in data.draw(runs(sc)):
+        assert list(after.channel) == sorted(after.channel)
+        for i in range(sc.n):
+            copies = [before.channel[k] for k in choice.deliver]
+            inbox = [c.msg for c in copies if c.receiver == i]
+            assert inbox == sorted(inbox)
+        before = after
