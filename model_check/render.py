@@ -49,6 +49,14 @@ MARKS = {Status.HOLDS: "+", Status.VIOLATED: "X", Status.UNKNOWN: "?", Status.NO
 WORDS = {Status.HOLDS: "holds", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "unknown"}
 
 
+def run_length(steps: int, loop: int | None) -> str:
+    """A run's length as ``check`` and ``replay`` both say it (spec/checking.md section 5):
+    every step, the one that closes a lasso included, as in ``--json``'s ``steps``."""
+    if loop is None:
+        return f"{steps} steps"
+    return f"{steps + 1} steps, the last back to state {loop}"
+
+
 def check_text(report: CheckReport, quiet: bool) -> list[str]:
     """A scenario's statistics, then a line per property, with its counterexample's file and
     (unless ``quiet``) its timeline."""
@@ -64,8 +72,7 @@ def check_text(report: CheckReport, quiet: bool) -> list[str]:
         lines.append(f"  {v.prop.name:36} {v.prop.kind:11} {mark:9} {v.detail}")
         if j.written is not None:
             w = j.written
-            lasso = "" if w.loop is None else f", loops back to state {w.loop}"
-            lines.append(f"    counterexample: {w.path} ({w.length} steps{lasso})")
+            lines.append(f"    counterexample: {w.path} ({run_length(len(w.steps), w.loop)})")
             if not quiet:
                 lines.extend(
                     "    " + line for line in print_path(report.scenario, w.states, w.steps)
@@ -172,9 +179,8 @@ def replay_text(report: ReplayReport, quiet: bool) -> list[str]:
     run = report.run
     # Not quiet, a trace of no step shows its empty timeline as an empty line.
     lines = [] if quiet else print_path(report.scenario, run.states, run.steps) or [""]
-    closes = "" if run.loop is None else f", and the loop back to state {run.loop}"
     lines.append(
-        f"{report.trace}: confirmed: {len(run.steps)} steps{closes}"
+        f"{report.trace}: confirmed: {run_length(len(run.steps), run.loop)}"
         f" (scenario {report.scenario.name})"
     )
     return lines

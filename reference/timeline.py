@@ -7,12 +7,14 @@ factors in the same words.
 from __future__ import annotations
 
 from reference.model import (
+    IDLE,
     JOINTLY,
     MESSAGE_KINDS,
     NONE,
     PHASES,
     Factors,
     Message,
+    RobotState,
     State,
     slot_name,
     slot_task,
@@ -39,13 +41,31 @@ def describe_message(scenario: Scenario, msg: Message) -> str:
     return f"{kind}({' '.join(parts)})"
 
 
-def describe_factors(scenario: Scenario, f: Factors) -> str:
+def describe_factors(scenario: Scenario, f: Factors, held: tuple[int, str] | None = None) -> str:
+    """``slot=m [factors]``; with ``held``, the value the state holds after the tick and why it
+    is not equation (1)'s, which then follows the factors: ``slot=0 [... = 6, preempted]``."""
     hr = f" x(1+{f.help_request})" if f.help_request else ""
-    return (
-        f"{slot_name(scenario, f.slot)}={f.motivation}"
-        f" [({f.previous}+{f.impatience}) sf{f.sensory_feedback} sup{f.activity_suppression}"
-        f" rst{f.impatience_reset}{hr} acq{f.acquiescence}]"
+    shown, after = (
+        (f.motivation, "") if held is None else (held[0], f" = {f.motivation}, {held[1]}")
     )
+    return (
+        f"{slot_name(scenario, f.slot)}={shown}"
+        f" [({f.previous}+{f.impatience}) sf{f.sensory_feedback} sup{f.activity_suppression}"
+        f" rst{f.impatience_reset}{hr} acq{f.acquiescence}{after}]"
+    )
+
+
+def _held(active: int, after: RobotState, f: Factors) -> tuple[int, str] | None:
+    """The slot's value in the state after the tick and why, when equation (1)'s value did not
+    stay (spec/simulation.md section 3): the active slot is zeroed when the robot activates
+    another (preempted) or its box reaches the wall (done); another candidate at theta when a
+    higher one activates (inhibited, D18)."""
+    value = after.m[f.slot]
+    if value == f.motivation:
+        return None
+    if f.slot != active:
+        return value, "inhibited"
+    return value, "done" if after.behaviour == IDLE else "preempted"
 
 
 def _matters(scenario: Scenario, active: int, f: Factors) -> bool:
@@ -64,10 +84,11 @@ def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
         if not state.alive[i]:
             lines.append(f"  {name:<6} crashed")
             continue
+        active = before.robots[i].behaviour
         shown = [
-            describe_factors(scenario, f)
+            describe_factors(scenario, f, _held(active, r, f))
             for j, f in tick.factors
-            if j == i and _matters(scenario, before.robots[i].behaviour, f)
+            if j == i and _matters(scenario, active, f)
         ]
         partner = f" partner {scenario.robots[r.partner].name}" if r.partner != NONE else ""
         lines.append(

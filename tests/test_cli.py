@@ -467,3 +467,19 @@ def test_bad_input_is_an_input_error_and_nothing_else_is() -> None:
     for verdict in (Divergence, BoundHit):
         assert issubclass(verdict, HelpAllianceError)
         assert not issubclass(verdict, InputError)
+
+
+def test_check_and_replay_count_a_lasso_alike(tmp_path: Path) -> None:
+    """spec/checking.md section 5: a run's length counts every step, the one that closes a
+    lasso included, in check's text and in replay of the file it wrote."""
+    args = (TWO, "--mutant", "no-help", "--property", "mission-completes", "--out", str(tmp_path))
+    checked = cli("check", *args, "--quiet")
+    assert checked.returncode == 1, checked.stderr
+    (trace,) = tmp_path.glob("*.itf.json")
+    loop = json.loads(trace.read_text())["loop"]
+    recorded = len(json.loads(trace.read_text())["states"]) - 1
+    length = f"{recorded + 1} steps, the last back to state {loop}"
+    assert f"counterexample: {trace} ({length})" in checked.stdout
+    replayed = cli("replay", str(trace), "--quiet")
+    assert replayed.returncode == 0, replayed.stderr
+    assert f"{trace}: confirmed: {length} (scenario two-robots-one-heavy)" in replayed.stdout

@@ -29,11 +29,13 @@ from reference.model import (
     START,
     initial,
     iter_choices,
+    slot_name,
     slot_task,
 )
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 from reference.simulate import Tick, run
+from reference.timeline import timeline
 
 from .conftest import SCENARIO_DIR
 
@@ -160,3 +162,36 @@ def test_the_same_seed_gives_a_byte_identical_trace(standard: Scenario, tmp_path
     seed3 = json.loads(text(3))["states"]
     differ = any(json.loads(text(seed))["states"] != seed3 for seed in range(4, 14))
     assert differ == forks
+
+
+def test_the_timeline_shows_the_motivation_the_state_holds() -> None:
+    """spec/simulation.md section 3: each slot shown has the value the state holds after the
+    tick; where the tick zeroed equation (1)'s value (a preempted active slot, an inhibited
+    candidate, the slot of a box that reached the wall), that value and the reason follow the
+    factors. Each of the three occurs in these runs."""
+    reasons = set()
+    for name in ("two-robots-two-heavy", "three-robots-priority-crash"):
+        sc = load_scenario(SCENARIO_DIR / f"{name}.yaml")
+        for seed in SEEDS:
+            before = initial(sc)
+            for tick in ticks(sc, seed):
+                lines = timeline(sc, before, tick)
+                for i, r in enumerate(tick.state.robots):
+                    (line,) = [x for x in lines if x.startswith(f"  {sc.robots[i].name} ")]
+                    for j, f in tick.factors:
+                        shown = f"{slot_name(sc, f.slot)}={r.m[f.slot]} ["
+                        if j != i or shown not in line:
+                            continue
+                        rest = line.split(shown, 1)[1].split("]", 1)[0]
+                        if r.m[f.slot] != f.motivation:
+                            reason = rest.rsplit(", ", 1)[1]
+                            assert rest.endswith(f" = {f.motivation}, {reason}")
+                            reasons.add(reason)
+                    assert all(
+                        f"{slot_name(sc, f.slot)}={f.motivation} [" not in line
+                        or r.m[f.slot] == f.motivation
+                        for j, f in tick.factors
+                        if j == i
+                    )
+                before = tick.state
+    assert reasons == {"preempted", "inhibited", "done"}

@@ -275,6 +275,6 @@ def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -
         breaks = breaks and (loop is not None or is_terminal(states[-1]))
     if not breaks:
         raise TwinMismatch(
-            f"the lasso pan found for {prop.name} (instance {instance}) does not break it in"
-            " the reference"
+            f"the lasso pan found for {prop.name} ({prop.instances(scenario)[instance]}) does"
+            " not break it in the reference"
         )

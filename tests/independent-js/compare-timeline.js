@@ -72,7 +72,9 @@ for (const line of fs.readFileSync(tlFile, 'utf8').split('\n')) {
     const mot = {};
     for (const e of mm[5].split(/;\s*/)) {
       const f = /^(push \S+|help \S+ of \S+)=(\d+)/.exec(e.trim());
-      if (f) mot[f[1]] = Number(f[2]);
+      // a slot the tick zeroed after equation (1) shows equation (1)'s value last: `= 6, preempted]`
+      const eq = / = (\d+), (?:preempted|inhibited|done)\]$/.exec(e.trim());
+      if (f) mot[f[1]] = Number(eq ? eq[1] : f[2]);
     }
     cur.robots[mm[1]] = { behaviour: mm[2], phase: mm[3], partner: mm[4] || null, mot, raw: mm[5] };
   }
