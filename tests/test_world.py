@@ -31,9 +31,10 @@ def test_a_second_partial_fault_never_raises_strength() -> None:
 def test_copies_to_a_crashed_robot_vanish_over_a_delayed_channel() -> None:
     """spec/world.md section 4, "Crashed receivers": a copy whose receiver has crashed (in
     this tick or before) vanishes, is never held and costs no loss budget. Every copy waits
-    one tick here, so r1 crashes with copies to it in flight."""
+    one tick here, so r1 crashes with copies to it in flight. Each copy lost to a live robot
+    costs one of the budget, two lost in one tick two (spec/world.md section 4, D21)."""
     sc = fixture("crash-over-delayed-channel")
-    in_flight_at_crash = False
+    in_flight_at_crash, most_lost = False, 0
     for before, choice, after in transitions(sc):
         assert all(after.alive[c.receiver] for c in after.channel)
         if choice.faults and any(c.receiver == 1 for c in before.channel):
@@ -41,7 +42,9 @@ def test_copies_to_a_crashed_robot_vanish_over_a_delayed_channel() -> None:
         # Only the loss of a copy to a robot still alive spends the budget.
         lost = sum(1 for k in choice.lose if after.alive[before.channel[k].receiver])
         assert after.losses_left == before.losses_left - lost
+        most_lost = max(most_lost, lost)
     assert in_flight_at_crash
+    assert most_lost == 2
 
 
 @settings(max_examples=60, deadline=None)
