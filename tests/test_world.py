@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import runs, scenarios
-from reference.model import initial
+from reference.model import DONE, P_SEARCH, initial, slot_task
 
 from .conftest import fixture, transitions
 
@@ -45,6 +45,27 @@ def test_copies_to_a_crashed_robot_vanish_over_a_delayed_channel() -> None:
         most_lost = max(most_lost, lost)
     assert in_flight_at_crash
     assert most_lost == 2
+
+
+def test_a_box_at_the_wall_moves_no_further() -> None:
+    """spec/world.md section 2 and spec/model.md step 4: a box at the wall is pushed no more,
+    by anyone. In the fixture r1's search for b0 can end after r0 pushed b0 to the wall and
+    before r1 heard the done: r1 is then a pusher of a box at distance 0, which stays 0."""
+    sc = fixture("late-searcher-at-the-wall")
+    late = False
+    for before, choice, after in transitions(sc):
+        assert all(d >= 0 for d in after.remaining)
+        heard = {
+            before.channel[k].msg.kind for k in choice.deliver if before.channel[k].receiver == 1
+        }
+        r1 = before.robots[1]
+        late |= (
+            1 in choice.found
+            and r1.phase == P_SEARCH
+            and before.remaining[slot_task(sc, r1.behaviour)[0]] == 0
+            and DONE not in heard
+        )
+    assert late
 
 
 @settings(max_examples=60, deadline=None)
