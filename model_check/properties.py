@@ -22,7 +22,7 @@ Predicates read states only; they never call ``step`` or re-derive a rule.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -86,6 +86,10 @@ class Property:
     goal: Instances | None = None
     persists: Classes | None = None
     instances: Callable[[Scenario], tuple[str, ...]] = lambda sc: ()
+    assumed: Pred | None = None
+    """A liveness property's assumption on runs, judged on a run's cycle or on its terminal
+    state: only a run whose end satisfies it counts against the property, and where no run's
+    end does, the property is n/a (spec/properties.md section 2)."""
     """What each instance of a liveness property is about, in words ("box b1"), in the order
     of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
 
@@ -104,20 +108,32 @@ def heavy_boxes(sc: Scenario) -> list[int]:
     return [j for j, b in enumerate(sc.boxes) if b.weight > strongest]
 
 
+def can_move(sc: Scenario, strengths: Iterable[int], left: Iterable[int]) -> bool:
+    """Robots of these strengths (0: cannot push) can move every box in ``left``: one robot
+    alone if it is the only one, else every pair of them (the requester is whoever found the
+    box too heavy, and nothing re-forms a pair that is too weak: spec/properties.md 6.1)."""
+    usable = sorted(x for x in strengths if x > 0)
+    return bool(usable) and all(sc.boxes[j].weight <= sum(usable[:2]) for j in left)
+
+
+def able(sc: Scenario, s: State) -> bool:
+    """The survivors can do the work (spec/properties.md section 1). It reads alive, strength
+    and remaining only, none of which ever grows, so it is the same on every state of a
+    cycle (section 2)."""
+    alive = (x for i, x in enumerate(s.strength) if s.alive[i])
+    return can_move(sc, alive, (j for j, left in enumerate(s.remaining) if left))
+
+
 def team_able(sc: Scenario) -> bool:
-    """No robot can crash, and, whatever partial faults happen, any two robots that can push
-    at all can push every box together: the requester is whoever found the box too heavy, and
-    nothing re-forms a pair that is too weak (spec/properties.md section 6)."""
+    """No robot can crash, and the team can move every box once every partial fault has
+    fired: a scenario-wide assumption, for a property judged on steps (joint-push-held), where
+    the liveness properties judge ``able`` per run."""
     if any(f.kind == "crash" for f in sc.faults):
         return False
     strength = [r.strength for r in sc.robots]
     for f in sc.faults:
         strength[f.robot] = min(strength[f.robot], f.strength)
-    usable = sorted(x for x in strength if x > 0)
-    if not usable:
-        return False
-    weakest_pair = sum(usable[:2]) if len(usable) > 1 else usable[0]
-    return all(b.weight <= weakest_pair for b in sc.boxes)
+    return can_move(sc, strength, range(sc.m))
 
 
 def never_silent(sc: Scenario) -> bool:
@@ -350,6 +366,11 @@ def preempts(sc: Scenario, s: State, c: Choice, t: State) -> bool:
     return False
 
 
+ABLE = (
+    "on the run's cycle (or at its end), the live robots with strength left, pairwise (alone if "
+    "one is left), can move every box not at the wall"
+)
+
 CATALOGUE: tuple[Property, ...] = (
     Property(
         "one-active-behaviour",
@@ -406,7 +427,8 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.STEP,
         "handshake.md 2",
         "a pair that pushes a box jointly keeps pushing it until it is at the wall",
-        "as mission-completes, and losses never make a live robot look silent for tau",
+        "no crash; any two robots that can push at all can push every box together, after "
+        "every partial fault; losses never make a live robot look silent for tau",
         applies=never_silent,
         step=joint_push_held,
     ),
@@ -429,8 +451,8 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.EVENTUALLY,
         "decisions.md D2, D11",
         "every heavy box is eventually pushed by exactly two robots",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        ABLE,
+        assumed=able,
         goal=boxes_shared,
         instances=each_heavy_box,
     ),
@@ -439,8 +461,8 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.LEADS_TO,
         "handshake.md 2",
         "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        ABLE,
+        assumed=able,
         trigger=waiting_for_help,
         goal=answered,
         instances=each_robot_and_box,
@@ -450,8 +472,8 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.EVENTUALLY,
         "model.md 5",
         "every run ends with every box at the wall",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        ABLE,
+        assumed=able,
         goal=mission_done,
         instances=lambda sc: ("the mission",),
     ),

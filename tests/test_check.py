@@ -28,13 +28,14 @@ from model_check.counterexample import (
     write_counterexample,
 )
 from model_check.engine import Bounds
-from model_check.properties import BY_NAME, CATALOGUE
+from model_check.properties import BY_NAME, CATALOGUE, able
 from model_check.report import check_exit_code
 from model_check.standard import ROOT, SCENARIOS, TRACES, checked
-from reference.model import MUTANTS
+from reference.model import MUTANTS, State, choices, initial, step
+from reference.scenario import Box, Fault, Scenario
 from reference.scenario_yaml import load_scenario
 
-from .conftest import cli
+from .conftest import cli, make
 
 CHECKED = checked()
 MATRIX_BOUNDS = Bounds(max_states=20000)
@@ -94,7 +95,11 @@ EXPECTED = {
         "parker-suppression": (),
         "no-help-boost": (),
         "single-help-request": (),
-        "no-help": (),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
         "no-give-up": ("no-stuck-behaviour",),
         "no-saturation": ("motivation-bounded",),
         "no-inhibition": (),
@@ -211,7 +216,11 @@ EXPECTED = {
         "parker-suppression": ("priority-preemption-possible",),
         "no-help-boost": ("priority-preemption-possible",),
         "single-help-request": (),
-        "no-help": (),
+        "no-help": (
+            "every-heavy-box-eventually-shared",
+            "every-request-eventually-answered",
+            "mission-completes",
+        ),
         "no-give-up": (),
         "no-saturation": ("motivation-bounded",),
         "no-inhibition": ("one-active-behaviour",),
@@ -266,6 +275,60 @@ def test_every_property_holds_on_the_model_and_bites() -> None:
     caught = {p for s in EXPECTED for m in MUTANTS for p in EXPECTED[s][m]}
     assert caught == names, f"never violated: {names - caught}"
     assert set(EXPECTED) == {s for s in CHECKED if not s.endswith("-lossy")}
+
+
+MISSION = (
+    "every-heavy-box-eventually-shared",
+    "every-request-eventually-answered",
+    "mission-completes",
+)
+WEAK_PAIR = make((1, 2, 2), (Box("b0", 4, 3),))
+"""spec/properties.md 6.1: r0 + r1 cannot move b0, r1 + r2 could; r0 ends up requester."""
+WEAK_PAIR_CRASH = dataclasses.replace(WEAK_PAIR, faults=(Fault(0, "crash", 0, (1, 3), False),))
+"""The same, where r0 may crash early: then r1 and r2 are able."""
+
+
+def _statuses(sc: Scenario) -> dict[str, str]:
+    _, verdicts = check(sc, [BY_NAME[p] for p in MISSION])
+    return {v.prop.name: v.status for v in verdicts}
+
+
+def test_liveness_is_judged_per_run_after_a_crash() -> None:
+    """spec/properties.md section 2 and 3.13: able is judged on each run's cycle or terminal
+    state. Where no run ends able (6.1), the mission properties are n/a; where a crash can
+    remove the weak robot, the runs after it are checked: they hold, and under no-help they
+    are violated by a lasso that starts where able fails and loops where it holds."""
+    assert _statuses(WEAK_PAIR) == dict.fromkeys(MISSION, NOT_APPLICABLE)
+    assert not able(WEAK_PAIR, initial(WEAK_PAIR))
+    assert _statuses(WEAK_PAIR_CRASH) == dict.fromkeys(MISSION, HOLDS)
+    helpless = dataclasses.replace(WEAK_PAIR_CRASH, mutant="no-help")
+    _, (verdict,) = check(helpless, [BY_NAME["mission-completes"]])
+    assert verdict.status == VIOLATED
+    assert verdict.counterexample is not None
+    assert verdict.counterexample.cycle
+    states = _run(helpless, verdict.counterexample.stem + verdict.counterexample.cycle)
+    assert not able(helpless, states[0])
+    assert all(able(helpless, s) for s in states[len(verdict.counterexample.stem) :])
+
+
+def _run(sc: Scenario, path: list[int]) -> list[State]:
+    """The states of a run given as choice indices (reference.model.choices order)."""
+    states = [initial(sc)]
+    for k in path:
+        states.append(step(sc, states[-1], choices(sc, states[-1])[k]))
+    return states
+
+
+def test_able_is_pairwise_and_reads_the_survivors() -> None:
+    """spec/properties.md section 1: able needs every pair of live robots with strength
+    left to move every box not at the wall (alone when one is left)."""
+    s0 = initial(WEAK_PAIR)
+    assert not able(WEAK_PAIR, s0)
+    assert able(WEAK_PAIR, s0._replace(alive=(0, 1, 1)))
+    assert able(WEAK_PAIR, s0._replace(strength=(0, 2, 2)))
+    assert not able(WEAK_PAIR, s0._replace(alive=(0, 0, 1)))
+    assert able(WEAK_PAIR, s0._replace(alive=(0, 0, 1), remaining=(0,)))
+    assert not able(WEAK_PAIR, s0._replace(alive=(0, 0, 0), remaining=(0,)))
 
 
 def test_a_recurrence_is_judged_by_its_kind_not_its_name() -> None:

@@ -109,22 +109,43 @@ def labelled_graphs(draw: st.DrawFn) -> tuple[dict[int, list[int]], frozenset[in
     return edges, terminal, label
 
 
-@settings(max_examples=300, deadline=None)
-@given(labelled_graphs(), st.data())
-def test_a_lasso_exists_exactly_when_a_start_can_get_stuck(case, data) -> None:  # type: ignore[no-untyped-def]
-    """spec/checking.md 3.1 against networkx: a start of the labelled subgraph can avoid the
-    goal forever iff, inside the subgraph, it reaches a terminal node or a cycle; the lasso
-    found is a run of the graph that stays in the subgraph."""
-    edges, terminal, label = case
-    starts = data.draw(st.lists(st.sampled_from(sorted(edges)), max_size=3))
-    g = graph(edges, terminal)
+def _subgraph(
+    edges: dict[int, list[int]], terminal: frozenset[int], label: list[int]
+) -> tuple[nx.DiGraph, set[int]]:  # type: ignore[type-arg]
+    """The labelled subgraph by networkx, and its nodes that are terminal or on its cycles."""
     sub = nx.DiGraph()
     sub.add_nodes_from(u for u in edges if label[u] >= 0)
     sub.add_edges_from((u, v) for u in edges for v in edges[u] if label[u] >= 0 <= label[v])
     cores = {u for u in sub if u in terminal or sub.has_edge(u, u)}
     cores |= {u for c in nx.strongly_connected_components(sub) if len(c) > 1 for u in c}
+    return sub, cores
+
+
+@settings(max_examples=600, deadline=None)
+@given(labelled_graphs(), st.data())
+def test_a_lasso_exists_exactly_when_a_start_can_get_stuck(case, data) -> None:  # type: ignore[no-untyped-def]
+    """spec/checking.md 3.1 against networkx: a start of the labelled subgraph can avoid the
+    goal forever iff, inside the subgraph, it reaches a terminal node or a cycle; the lasso
+    found is a run of the graph that stays in the subgraph. With an assumption on runs
+    (spec/properties.md section 2, ``ends``: where ``able`` holds, one value per strongly
+    connected component as on the model's graph), only terminal nodes and cycles in ``ends``
+    count, and the stem may leave ``ends``."""
+    edges, terminal, label = case
+    ends = None
+    if data.draw(st.booleans()):
+        whole = nx.DiGraph()
+        whole.add_nodes_from(edges)
+        whole.add_edges_from((u, v) for u in edges for v in edges[u])
+        ends = bytearray(len(edges))
+        for component in nx.strongly_connected_components(whole):
+            flag = data.draw(st.booleans())
+            for u in component:
+                ends[u] = flag
+    starts = data.draw(st.lists(st.sampled_from(sorted(edges)), max_size=3))
+    sub, cores = _subgraph(edges, terminal, label)
+    cores = {u for u in cores if ends is None or ends[u]}
     stuck = any(u in sub and (nx.descendants(sub, u) | {u}) & cores for u in starts)
-    lasso = find_lasso(g, array("b", label), starts)
+    lasso = find_lasso(graph(edges, terminal), array("b", label), starts, ends)
     assert (lasso is not None) == stuck
     if lasso is None:
         return
@@ -140,3 +161,16 @@ def test_a_lasso_exists_exactly_when_a_start_can_get_stuck(case, data) -> None: 
         assert visited[-1] in terminal
     else:
         assert visited[-1] == visited[loop]
+    assert ends is None or all(ends[x] for x in visited[loop if loop is not None else -1 :])
+
+
+def test_a_cycle_outside_the_assumption_still_leads_to_one_inside() -> None:
+    """spec/properties.md section 2, point 3: the stem may run through a cycle where able
+    fails (1 <-> 2) on its way to one where it holds (the self-loop 3), from either of its
+    states."""
+    g = graph({0: [1], 1: [2, 3], 2: [1], 3: [3]})
+    label, ends = array("b", [0] * 4), bytearray([0, 0, 0, 1])
+    for start in (1, 2):
+        lasso = find_lasso(g, label, [start], ends)
+        assert lasso is not None
+        assert lasso.cycle == [0]

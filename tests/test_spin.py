@@ -34,7 +34,7 @@ from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
-from .test_check import BOUNDED, EXPECTED
+from .test_check import BOUNDED, EXPECTED, WEAK_PAIR, WEAK_PAIR_CRASH
 
 LADDER = [(2, 1, 0, 0), (2, 1, 1, 0), (2, 1, 0, 1), (2, 2, 0, 0), (2, 2, 1, 0), (3, 2, 0, 0)]
 """The ladder's rungs of at most a few thousand states (model_check/bench.py)."""
@@ -95,6 +95,17 @@ def test_matrix_agrees(name: str, mutant: str, spin: Tools) -> None:
 def test_lossy_checked_agree(name: str, spin: Tools) -> None:
     """The lossy scenarios the Python engine finishes (the model; the matrix skips them)."""
     _agree(_scenario(name), spin)
+
+
+@pytest.mark.parametrize(
+    "sc",
+    [WEAK_PAIR, WEAK_PAIR_CRASH, dataclasses.replace(WEAK_PAIR_CRASH, mutant="no-help")],
+    ids=["weak-pair", "weak-pair-crash", "weak-pair-crash[no-help]"],
+)
+def test_liveness_after_a_crash_agrees(sc: Scenario, spin: Tools) -> None:
+    """spec/properties.md section 2: the claim's accepting loops need able, and its waiting
+    loops do not (a stem may start where able fails); no run ending able is n/a in both."""
+    _agree(sc, spin)
 
 
 @pytest.mark.parametrize("rung", LADDER, ids=[ladder_scenario(*r).name for r in LADDER])

@@ -16,10 +16,10 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from model_check.bfs.explore import Graph, Successor, explore
-from model_check.bfs.liveness import find_lasso
+from model_check.bfs.liveness import cyclic_nodes, find_lasso
 from model_check.engine import Bounds, Findings, Lasso, Progress, Stats, Verdict
 from model_check.engine import Status as S
-from model_check.properties import Kind, Property
+from model_check.properties import Kind, Pred, Property
 from reference.model import State, initial, is_terminal
 from reference.scenario import Scenario
 
@@ -85,7 +85,11 @@ def check(
     seen: dict[str, list[int]] = {}  # a witness found: the choice indices that reach it
     s0 = initial(scenario)
     lives: list[_Liveness] = []
+    # Per assumption on runs: 1 for each expanded state where it holds (BFS id order).
+    assumed: dict[Pred, bytearray] = {}
     for p in active:
+        if p.assumed is not None:
+            assumed[p.assumed] = bytearray()
         if p.goal is not None:
             for x in range(len(p.goal(scenario, s0))):
                 lives.append(_Liveness(p, x, array("b"), [0] if p.trigger is None else []))
@@ -134,6 +138,8 @@ def check(
                 path = path if path is not None else graph.path(u)
                 violated(p, path, f"state {len(path)} has no successor")
         terminal = is_terminal(state)
+        for pred, holds in assumed.items():
+            holds.append(pred(scenario, state))
         # Each predicate once per state, not per instance. A leads-to instance's subgraph is
         # the states outside its goal (label 0); a recurrence instance's is the states of one
         # class (its label), terminal states outside: a run that ends keeps nothing forever.
@@ -162,12 +168,15 @@ def check(
         )
 
     graph = explore(scenario, bounds, visit=visit, progress=progress, stop=decided)
+    for holds in assumed.values():
+        holds.extend(bytes(graph.states - len(holds)))
     for live in lives:
         _pad(live.label, graph.states)
         if live.prop.name in found:
             continue
         starts = range(graph.states) if live.starts is None else live.starts
-        lasso = find_lasso(graph, live.label, starts)
+        ends = None if live.prop.assumed is None else assumed[live.prop.assumed]
+        lasso = find_lasso(graph, live.label, starts, ends)
         if lasso is not None:
             detail = live.prop.lasso_detail(scenario, live.instance, lasso.loop is not None)
             found[live.prop.name] = Verdict(live.prop, VIOLATED, detail, lasso)
@@ -178,10 +187,23 @@ def check(
         elif graph.complete:
             detail = f"no reachable step is a witness ({graph.states} states)"
             found[p.name] = Verdict(p, VIOLATED, detail)
+    concerned: dict[Pred, bool] = {}
+
+    def unconcerned(p: Property) -> bool:
+        """No run ends where ``p``'s assumption holds: ``p`` concerns none of them."""
+        if p.assumed is None or p.name in found:
+            return False
+        if p.assumed not in concerned:
+            concerned[p.assumed] = _some_run_ends_in(graph, assumed[p.assumed])
+        return not concerned[p.assumed]
+
     verdicts = []
     for p in props:
         if not p.applies(scenario):
             verdicts.append(Verdict(p, NOT_APPLICABLE, f"assumption: {p.assumption}"))
+        elif graph.complete and unconcerned(p):
+            detail = f"no run satisfies the assumption: {p.assumption} ({graph.states} states)"
+            verdicts.append(Verdict(p, NOT_APPLICABLE, detail))
         elif p.name in found:
             verdicts.append(found[p.name])
         elif graph.complete:
@@ -189,6 +211,14 @@ def check(
         else:
             verdicts.append(Verdict(p, UNKNOWN, f"{graph.stopped} after {graph.states} states"))
     return graph, verdicts
+
+
+def _some_run_ends_in(graph: Graph, holds: bytearray) -> bool:
+    """Some run ends where the assumption ``holds``: at a terminal state, or on a cycle (the
+    states of a cycle agree on it, so a cycle through one such state lies among them)."""
+    label = array("b", [0 if h else -1 for h in holds])
+    on_cycle = cyclic_nodes(graph, label)
+    return any(h and (on_cycle[u] or graph.terminal[u]) for u, h in enumerate(holds))
 
 
 def _pad(label: array, n: int) -> None:  # type: ignore[type-arg]

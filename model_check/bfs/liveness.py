@@ -10,6 +10,12 @@ edge ``u -> v`` when ``label[u] == label[v] >= 0``. For ``P ~> Q`` the label is 
 ``Q`` and -1 inside; for a recurrence it is the class of the state (a robot's behaviour).
 Strongly connected components come from an iterative Tarjan over the graph's arrays (no
 recursion, no copy of the graph).
+
+A liveness property with an assumption on runs (``able``, spec/properties.md section 2)
+counts a run only when the assumption holds on its cycle, or at its terminal state: the
+search then ends only in nodes where it holds (``ends``), and the stem goes anywhere in the
+labelled subgraph. That is exact because the assumption reads fields that never grow, so it
+is one and the same on every state of a cycle.
 """
 
 from __future__ import annotations
@@ -35,12 +41,14 @@ def cyclic_nodes(graph: Graph, label: array) -> bytearray:  # type: ignore[type-
     return _tarjan(graph, label)[0]
 
 
-def _tarjan(graph: Graph, label: array) -> tuple[bytearray, array]:  # type: ignore[type-arg]
-    """``cyclic_nodes``, and the subgraph's nodes in the order their components were
-    completed: every component after all the components it reaches."""
+def _tarjan(graph: Graph, label: array) -> tuple[bytearray, array, array]:  # type: ignore[type-arg]
+    """``cyclic_nodes``; the subgraph's nodes in the order their components were completed,
+    every component after all the components it reaches; and where each component ends in
+    that order."""
     n = graph.states
     on_cycle = bytearray(n)
     order = array("i")
+    ends_at = array("i")
     index = array("q", [-1]) * n
     low = array("q", [0]) * n
     on_stack = bytearray(n)
@@ -81,27 +89,39 @@ def _tarjan(graph: Graph, label: array) -> tuple[bytearray, array]:  # type: ign
                         if w == u:
                             break
                     order.extend(members)
+                    ends_at.append(len(order))
                     if len(members) > 1 or any(v == u for _, v in _edges(graph, label, u)):
                         for w in members:
                             on_cycle[w] = 1
-    return on_cycle, order
+    return on_cycle, order, ends_at
 
 
-def find_lasso(graph: Graph, label: array, starts: Iterable[int]) -> Lasso | None:  # type: ignore[type-arg]
-    """The shortest-stem run from a start that stays in the labelled subgraph forever."""
+def find_lasso(
+    graph: Graph,
+    label: array,  # type: ignore[type-arg]
+    starts: Iterable[int],
+    ends: bytearray | None = None,
+) -> Lasso | None:
+    """The shortest-stem run from a start that stays in the labelled subgraph forever, and
+    whose cycle (or terminal state) is in ``ends`` (None: anywhere)."""
     n = graph.states
-    on_cycle, order = _tarjan(graph, label)
+    on_cycle, order, ends_at = _tarjan(graph, label)
     core = bytearray(n)
     for u in range(n):
-        if label[u] >= 0 and (on_cycle[u] or graph.terminal[u]):
+        if label[u] >= 0 and (on_cycle[u] or graph.terminal[u]) and (ends is None or ends[u]):
             core[u] = 1
-    # The nodes that can get stuck: a core node, or one with an edge of the subgraph to such
-    # a node. In completion order each node comes after every node it reaches outside its
-    # own component (and a component of several nodes is all core), so one pass decides.
+    # A core node on a cycle of the subgraph has its whole cycle in ``ends``: the cycle's
+    # states share the fields the assumption reads. The nodes that can get stuck: those of a
+    # component with a core node, or with an edge of the subgraph to such a node. Components
+    # come after every component they reach, so one pass over them decides.
     bad = bytearray(core)
-    for u in order:
-        if not bad[u] and any(bad[v] for _, v in _edges(graph, label, u)):
-            bad[u] = 1
+    begin = 0
+    for end in ends_at:
+        members = order[begin:end]
+        begin = end
+        if any(bad[u] or any(bad[v] for _, v in _edges(graph, label, u)) for u in members):
+            for u in members:
+                bad[u] = 1
     candidates = [u for u in starts if label[u] >= 0 and bad[u]]
     if not candidates:
         return None

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from model_check.engine import Bounds, Findings, Progress, Stats, Status, Verdict
 from model_check.properties import Property
-from model_check.spin.generate import CHECKS
+from model_check.spin.generate import ABLE_RUNS, CHECKS
 from model_check.spin.run import Build, PanRun, SpinFailed, replay, run_pan, tools
 from model_check.spin.trail import Followed, TwinMismatch, follow
 from reference.errors import InputError
@@ -126,6 +126,7 @@ class _Search:
             # pan's depth counts steps, several per tick: at least N ticks fit
             self.depths = [1 + bounds.max_depth * build.twin.steps]
         self.found: dict[str, Verdict] = {}
+        self.concerned = True  # some run ends where the liveness assumption holds
         self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
         self.storage = storage
 
@@ -170,6 +171,9 @@ class _Search:
                 verdicts.append(Verdict(p, Status.NOT_APPLICABLE, f"assumption: {p.assumption}"))
             elif p.name in self.found:
                 verdicts.append(self.found[p.name])
+            elif stopped is None and p.assumed is not None and not self.concerned:
+                detail = f"no run satisfies the assumption: {p.assumption} ({states} states)"
+                verdicts.append(Verdict(p, Status.NOT_APPLICABLE, detail))
             elif stopped is None:
                 verdicts.append(Verdict(p, Status.HOLDS, f"exhaustive, {states} states"))
             else:
@@ -239,7 +243,7 @@ class _Search:
             for p in checks.values():
                 self.stopped[p.name] = result.stopped
             if not result.acceptance:
-                return
+                break
             shown = replay(verifier, mask)
             if shown.claim_line not in self.build.twin.accepting:
                 raise SpinFailed(f"an acceptance cycle ending on line {shown.claim_line}")
@@ -251,6 +255,13 @@ class _Search:
             self.found[name] = Verdict(prop, Status.VIOLATED, detail, followed.lasso)
             self.stopped[name] = None
             del checks[CHECKS[name]]
+        assuming = [p for p in checks.values() if p.assumed is not None]
+        if assuming and not any(self.stopped[p.name] for p in assuming):
+            # No run breaks them: does any run end where their assumption holds at all?
+            result = self._pan(verifier, ["-a"], 1 << ABLE_RUNS)
+            self.concerned = result.acceptance  # found: pan stops there, and is done
+            for p in assuming:
+                self.stopped[p.name] = None if result.acceptance else result.stopped
 
 
 def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -> None:
@@ -273,6 +284,8 @@ def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -
                 trigger(scenario, s)[instance] and not any(goals[k:]) for k, s in enumerate(states)
             )
         breaks = breaks and (loop is not None or is_terminal(states[-1]))
+        assumed = prop.assumed
+        breaks = breaks and (assumed is None or all(assumed(scenario, s) for s in cycle))
     if not breaks:
         raise TwinMismatch(
             f"the lasso pan found for {prop.name} (instance {instance}) does not break it in"

@@ -54,6 +54,9 @@ CHECKS = {
     "every-request-eventually-answered": 12,
     "no-stuck-behaviour": 13,
 }
+ABLE_RUNS = 14
+"""The claim's loop that accepts any run ending where ``able`` holds: no acceptance means
+that no run satisfies the liveness properties' assumption (they are then n/a)."""
 MUTANT_FLAGS = {name: "MUT_" + name.upper().replace("-", "_") for name in MUTANTS}
 PARAMETERS = (  # the template's name of each Params field (spec/motivation.md section 2)
     ("THETA", "theta"),
@@ -288,17 +291,21 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     atomic block; in the initial state it picks one ``eventually`` instance whose goal does
     not hold (the goal must then never hold at a later boundary), or goes to T0, where it
     waits and may enter, at any boundary, a ``leads-to`` instance whose trigger holds and goal
-    does not, or the "one behaviour forever" of no-stuck-behaviour for a robot active on a slot; it
-    then accepts for as long as the goal stays false (the behaviour stays). An accepting
-    cycle is a lasso of the graph; a terminal state in an accepting loop is a run that ends
-    there (pan's stutter extension). No fairness is needed (spec/properties.md section 2):
-    every lasso is an admissible run.
+    does not, or the "one behaviour forever" of no-stuck-behaviour for a robot active on a slot.
+    An ``eventually`` or ``leads-to`` instance waits while its goal stays false and moves to
+    its accepting loop at a boundary where ``able`` holds too, which it then needs as well: a
+    run counts only if able holds on its cycle or at its end (spec/properties.md section 2),
+    and the stem may pass through states where it does not. no-stuck-behaviour assumes
+    nothing. An accepting cycle is a lasso of the graph; a terminal state in an accepting
+    loop is a run that ends there (pan's stutter extension). No fairness is needed
+    (spec/properties.md section 2): every lasso is an admissible run. ``accept_able``
+    (ABLE_RUNS) accepts every run that ends where able holds.
     """
     n, m = scenario.n, scenario.m
     heavy = heavy_boxes(scenario)
     start: list[str] = []
     waits: list[str] = []
-    loops: list[tuple[str, str, str, int]] = []  # (label, condition, property, instance)
+    loops: list[tuple[str, str, str, int]] = []  # (name, condition, property, instance)
 
     def of(k: int, field: str) -> str:
         return f"Robot[{k + 1}]:{field}"
@@ -309,8 +316,8 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
             f" && SBOX({of(x, 'beh1')} - 1) == {j})"
         )
 
-    start.append("    :: LIVE(10) && !ALL_REMAINING_ZERO -> goto accept_mission")
-    loops.append(("accept_mission", "!ALL_REMAINING_ZERO", "mission-completes", 0))
+    start.append("    :: LIVE(10) && !ALL_REMAINING_ZERO -> goto wait_mission")
+    loops.append(("mission", "!ALL_REMAINING_ZERO", "mission-completes", 0))
     for x, j in enumerate(heavy):
         pairs = []
         for k in range(n):
@@ -325,8 +332,8 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
                     f" && {of(h, 'beh1')} == HELP_SLOT({j}, {k}) + 1)"
                 )
         goal = f"({' || '.join(pairs) or '0'} || remaining[{j}] == 0)"
-        start.append(f"    :: LIVE(11) && !{goal} -> goto accept_shared_{x}")
-        loops.append((f"accept_shared_{x}", f"!{goal}", "every-heavy-box-eventually-shared", x))
+        start.append(f"    :: LIVE(11) && !{goal} -> goto wait_shared_{x}")
+        loops.append((f"shared_{x}", f"!{goal}", "every-heavy-box-eventually-shared", x))
     for r in range(n):
         for j in range(m):
             x = r * m + j
@@ -335,22 +342,23 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
                 f"(({of(r, 'beh1')} == {j + 1} && {of(r, 'partner1')} != 0) || remaining[{j}] == 0)"
             )
             waits.append(
-                f"    :: LIVE(12) && !mid && {trigger} && !{goal} -> goto accept_request_{x}"
+                f"    :: LIVE(12) && !mid && {trigger} && !{goal} -> goto wait_request_{x}"
             )
-            loops.append(
-                (f"accept_request_{x}", f"!{goal}", "every-request-eventually-answered", x)
-            )
+            loops.append((f"request_{x}", f"!{goal}", "every-request-eventually-answered", x))
+    waits.append(f"    :: LIVE({ABLE_RUNS}) && !mid && ABLE -> goto accept_able")
+    stuck: list[tuple[str, str, str, int]] = []
     for i in range(n):
         for s in range(m + m * n):
             if s >= m and (s - m) % n == i:
                 continue  # nobody helps itself
             stays = f"({of(i, 'beh1')} == {s + 1} && !TERMINAL)"
             waits.append(f"    :: LIVE(13) && !mid && {stays} -> goto accept_stuck_{i}_{s}")
-            loops.append((f"accept_stuck_{i}_{s}", stays, "no-stuck-behaviour", i))
+            stuck.append((f"accept_stuck_{i}_{s}", stays, "no-stuck-behaviour", i))
     head = [
         "",
         "/* spec/spin.md section 2: the liveness properties, one accepting loop per instance */",
         "#define LIVE(n) c_expr { (ha_mask >> (n)) & 1 }",
+        _able(scenario),
         "never {",
         "    do",
         "    :: mid || _nr_pr <= N -> skip   /* before the initial state, or inside a tick */",
@@ -368,13 +376,48 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     ]
     accepting: dict[int, tuple[str, int]] = {}
     body = list(head)
-    for label, condition, prop, instance in loops:
+    for name, condition, prop, instance in loops:
+        # Waits while the goal fails (the stem may leave able and come back: a crash can
+        # remove the weak member of a pair); accepts once able holds too, and then needs
+        # both, so that an accepting cycle lies where able holds.
+        body += [
+            f"wait_{name}:",
+            "    do",
+            f"    :: mid || {condition}",
+            f"    :: !mid && {condition} && ABLE -> goto accept_{name}",
+            "    od;",
+            f"accept_{name}:",
+        ]
+        accepting[len(body)] = (prop, instance)
+        body.append(f"    do :: mid || ({condition} && ABLE) od;")
+    body += ["accept_able:", "    do :: mid || ABLE od;"]
+    for label, condition, prop, instance in stuck:
         body.append(f"{label}:")
         accepting[len(body)] = (prop, instance)
         body.append(f"    do :: mid || {condition} od;")
     body[-1] = body[-1].rstrip(";")
     body.append("}")
     return "\n".join(body) + "\n", accepting
+
+
+def _able(scenario: Scenario) -> str:
+    """``ABLE``: model_check.properties.able over the twin's globals (spec/properties.md 1)."""
+    n = scenario.n
+    usable = [f"(alive[{i}] && strength[{i}] > 0)" for i in range(n)]
+    count = "(" + " + ".join(usable) + ")"
+    boxes = []
+    for j, box in enumerate(scenario.boxes):
+        w = box.weight
+        alone = " && ".join(f"(!{usable[i]} || strength[{i}] >= {w})" for i in range(n))
+        pairs = " && ".join(
+            f"(!{usable[a]} || !{usable[b]} || strength[{a}] + strength[{b}] >= {w})"
+            for a in range(n)
+            for b in range(a + 1, n)
+        )
+        boxes.append(
+            f"(remaining[{j}] == 0 || ({count} == 1 && {alone}) || ({count} >= 2 && {pairs or 0}))"
+        )
+    return f"#define ABLE ({count} >= 1 && {' && '.join(boxes)})"
 
 
 def _fault_lookups(scenario: Scenario) -> list[str]:
