@@ -43,6 +43,7 @@ from reference.model import (
     P_WAIT,
     PREPARED,
     PUSHING_PHASES,
+    REQUEST,
     START,
     Choice,
     Message,
@@ -322,8 +323,15 @@ def boxes_shared(sc: Scenario, s: State) -> tuple[bool, ...]:
 
 
 def waiting_for_help(sc: Scenario, s: State) -> tuple[bool, ...]:
-    """Per (robot, box): the robot waits for help with the box, nobody accepted yet."""
-    return tuple(r.behaviour == j and r.phase == P_WAIT for r in s.robots for j in range(sc.m))
+    """Per (robot, box): the robot waits for help with the box and has just asked for it, a
+    request naming no partner (spec/properties.md 3.12: the trigger is an open request, not
+    the wait alone, which plain ALLIANCE has too, with nobody asked)."""
+    asked = {(m.sender, m.box) for m in sent(s, REQUEST) if m.b == NONE}
+    return tuple(
+        r.behaviour == j and r.phase == P_WAIT and (i, j) in asked
+        for i, r in enumerate(s.robots)
+        for j in range(sc.m)
+    )
 
 
 def answered(sc: Scenario, s: State) -> tuple[bool, ...]:

@@ -337,7 +337,10 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     for r in range(n):
         for j in range(m):
             x = r * m + j
-            trigger = f"({of(r, 'beh1')} == {j + 1} && {of(r, 'phase')} == P_WAIT)"
+            trigger = (
+                f"({of(r, 'beh1')} == {j + 1} && {of(r, 'phase')} == P_WAIT"
+                f" && OPEN_REQUEST({r}, {j}))"
+            )
             goal = (
                 f"(({of(r, 'beh1')} == {j + 1} && {of(r, 'partner1')} != 0) || remaining[{j}] == 0)"
             )
@@ -359,6 +362,7 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
         "/* spec/spin.md section 2: the liveness properties, one accepting loop per instance */",
         "#define LIVE(n) c_expr { (ha_mask >> (n)) & 1 }",
         _able(scenario),
+        _open_request(scenario),
         "never {",
         "    do",
         "    :: mid || _nr_pr <= N -> skip   /* before the initial state, or inside a tick */",
@@ -418,6 +422,18 @@ def _able(scenario: Scenario) -> str:
             f"(remaining[{j}] == 0 || ({count} == 1 && {alone}) || ({count} >= 2 && {pairs or 0}))"
         )
     return f"#define ABLE ({count} >= 1 && {' && '.join(boxes)})"
+
+
+def _open_request(scenario: Scenario) -> str:
+    """``OPEN_REQUEST(r, j)``: robot r broadcast a request for box j naming no partner in the
+    tick that led here (a copy of age 0): the trigger of every-request-eventually-answered."""
+    capacity, _ = bounds(scenario)
+    at = " || ".join(
+        f"({x} < nch && C_AGE(ch[{x}]) == 0 && C_KIND(ch[{x}]) == REQUEST"
+        f" && C_SND(ch[{x}]) == (r) && C_BOX(ch[{x}]) == (j) && C_B(ch[{x}]) == NONE)"
+        for x in range(capacity)
+    )
+    return f"#define OPEN_REQUEST(r, j) ({at})"
 
 
 def _fault_lookups(scenario: Scenario) -> list[str]:
