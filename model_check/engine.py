@@ -30,6 +30,9 @@ class Status(StrEnum):
     VIOLATED = "violated"
     UNKNOWN = "unknown"
     NOT_APPLICABLE = "n/a"
+    NO_WITNESS = "no witness"
+    """A witness property on an exhaustive graph that has none: the scenario never shows the
+    behaviour, which is not a violation (spec/decisions.md D33)."""
 
 
 @dataclass(frozen=True)

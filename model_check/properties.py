@@ -14,8 +14,8 @@ and how it is judged (spec/properties.md section 2):
   state on is ``persists(scenario, s)[x]`` one and the same ``c >= 0`` in every state (-1 is
   no class);
 - ``witness``: some transition satisfies ``step(scenario, s, choice, s2)``: a behaviour the
-  rules must make possible (it holds once one is found, and is violated when the whole
-  graph has none).
+  rules make possible (it holds once one is found; an exhaustive graph without one is
+  ``no witness``, not a violation: the scenario may give the behaviour no occasion, D33).
 
 Predicates read states only; they never call ``step`` or re-derive a rule.
 """

@@ -45,7 +45,13 @@ def _title(report: CheckReport) -> str:
     return f"{report.scenario.name}{' [' + report.mutant + ']' if report.mutant else ''}"
 
 
-MARKS = {Status.HOLDS: "+", Status.VIOLATED: "X", Status.UNKNOWN: "?", Status.NOT_APPLICABLE: "-"}
+MARKS = {
+    Status.HOLDS: "+",
+    Status.VIOLATED: "X",
+    Status.UNKNOWN: "?",
+    Status.NOT_APPLICABLE: "-",
+    Status.NO_WITNESS: "o",
+}
 WORDS = {Status.HOLDS: "holds", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "unknown"}
 
 
@@ -77,7 +83,7 @@ def check_text(report: CheckReport, quiet: bool) -> list[str]:
 
 def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> list[str]:
     """The verdict table: one line per scenario, one column per property."""
-    lines = ["", "verdicts (+ holds, X violated, ? unknown, - not applicable):"]
+    lines = ["", "verdicts (+ holds, X violated, ? unknown, - not applicable, o no witness):"]
     for n, p in enumerate(props, 1):
         lines.append(f"  {n:>2} {p.name}")
     head = " ".join(f"{n:>2}" for n in range(1, len(props) + 1))

@@ -59,7 +59,8 @@ class CheckReport:
 
 
 def check_exit_code(reports: Sequence[CheckReport]) -> int:
-    """0 every property holds (or is n/a), 1 one is violated, 2 a bound was hit."""
+    """0 every property holds (or is n/a, or has no witness), 1 one is violated, 2 a bound
+    was hit."""
     statuses = {j.verdict.status for r in reports for j in r.judged}
     if Status.VIOLATED in statuses:
         return 1

@@ -1,33 +1,44 @@
 """The test matrix: property x mutant x standard scenario (spec/checking.md section 4).
 
-EXPECTED writes down, for every standard scenario that ``check`` explores by default (the
-``-lossy`` ones aside, below) and for the model and each mutant, the properties that are
-violated. Everything else must hold (or be n/a by its assumption), except in the rows of
-BOUNDED, whose graphs are too large to finish and where the other verdicts may be unknown.
-From the table the tests assert that every property holds on the model, that every mutant is
-caught by at least one property, and that every property catches at least one mutant.
+The verdicts are those of the verdict matrix of spec/properties.md section 4.1, read from
+the spec (``MATRIX``), never copied here: for every standard scenario that ``check`` explores
+by default, and for the model and each mutant, the properties whose verdict is not
+``holds``. Every other property must hold, except in the rows the spec marks bounded, whose
+graphs are too large to finish and where the other verdicts may be unknown. From the table the
+tests assert that every property holds on the model, that every mutant is caught by at least
+one property, that every property catches at least one mutant, and that the spec's prose
+claims nothing the table does not say.
 
 The ``-lossy`` scenarios take seconds to a minute each per run; the model is checked on them
-(every property holds, exhaustively), not every mutant.
+(exhaustively), not every mutant.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from model_check import commands, render
-from model_check.bfs.check import HOLDS, NOT_APPLICABLE, UNKNOWN, VIOLATED, PythonEngine, check
+from model_check.bfs.check import (
+    HOLDS,
+    NO_WITNESS,
+    NOT_APPLICABLE,
+    UNKNOWN,
+    VIOLATED,
+    PythonEngine,
+    check,
+)
 from model_check.counterexample import (
     confirm,
     load_trace,
     trace_path,
     write_counterexample,
 )
-from model_check.engine import Bounds
+from model_check.engine import Bounds, Status
 from model_check.properties import BY_NAME, CATALOGUE, able
 from model_check.report import check_exit_code
 from model_check.standard import ROOT, SCENARIOS, TRACES, checked
@@ -39,163 +50,65 @@ from .conftest import cli, make
 
 CHECKED = checked()
 MATRIX_BOUNDS = Bounds(max_states=20000)
-BOUNDED = {
-    ("three-robots-one-heavy", "late-delivery"),
-    ("three-robots-partial-fault", "late-delivery"),
-    ("four-robots-two-heavy", "late-delivery"),
-    ("four-robots-one-heavy", "late-delivery"),
-    ("three-robots-priority-crash", "late-delivery"),
-}
+SPEC = ROOT / "spec" / "properties.md"
+EVERY = "every"  # a row for the model and every mutant of its scenario
+WORDS = {s.value: s for s in (VIOLATED, NO_WITNESS, NOT_APPLICABLE)}
+CAUGHT = (VIOLATED, NO_WITNESS)
+
+
+def _section(heading: str) -> str:
+    """The text of one section of spec/properties.md, to the next heading of its level."""
+    text = SPEC.read_text(encoding="utf-8")
+    start = text.index(f"\n{heading}\n")
+    level = len(heading) - len(heading.lstrip("#"))
+    end = re.compile(rf"^#{{1,{level}}} ", re.M).search(text, start + len(heading) + 2)
+    return text[start : end.start() if end else len(text)]
+
+
+def _names(text: str) -> list[str]:
+    return re.findall(r"`([^`]+)`", text)
+
+
+def _read_matrix() -> tuple[dict[tuple[str, str], dict[str, Status]], set[tuple[str, str]]]:
+    """spec/properties.md 4.1: per (scenario, mutant; "" the model, EVERY all of them) the
+    verdicts other than holds, and the rows marked bounded."""
+    rows: dict[tuple[str, str], dict[str, Status]] = {}
+    bounded = set()
+    for line in _section("### 4.1 The verdict matrix").splitlines():
+        if not line.startswith("| `"):
+            continue
+        where, rules, said = (c.strip() for c in line.strip().strip("|").split("|"))
+        (scenario,) = _names(where)
+        word = rules.split()[0]
+        mutant = {"model": "", EVERY: EVERY}.get(word) if "`" not in word else _names(word)[0]
+        assert mutant is not None, f"spec/properties.md 4.1: rules {rules!r}"
+        if "(bounded)" in rules:
+            bounded.add((scenario, mutant))
+        verdicts = {}
+        for group in said.split(";"):
+            if group.strip() != "—":
+                status, _, names = group.partition(":")
+                verdicts |= dict.fromkeys(_names(names), WORDS[status.strip()])
+        assert (scenario, mutant) not in rows, f"spec/properties.md 4.1: two rows {line}"
+        rows[(scenario, mutant)] = verdicts
+    return rows, bounded
+
+
+MATRIX, BOUNDED = _read_matrix()
+
+
+def expected(scenario: str, mutant: str) -> dict[str, Status]:
+    """The spec's verdict of every property on ``scenario`` under ``mutant`` ("" the model)."""
+    said = {**MATRIX.get((scenario, EVERY), {}), **MATRIX.get((scenario, mutant), {})}
+    return {p.name: said.get(p.name, HOLDS) for p in CATALOGUE}
+
 
 EXPECTED = {
-    "two-robots-one-heavy": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": (),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "two-robots-two-heavy": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (),
-        "parker-suppression": (
-            "every-heavy-box-eventually-shared",
-            "every-request-eventually-answered",
-            "mission-completes",
-        ),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": ("one-active-behaviour",),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "two-robots-one-heavy-crash": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": (),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": ("no-stuck-behaviour",),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": (),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "two-robots-urgent-help": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (),
-        "parker-suppression": (
-            "every-heavy-box-eventually-shared",
-            "every-request-eventually-answered",
-            "mission-completes",
-        ),
-        "no-help-boost": (
-            "every-heavy-box-eventually-shared",
-            "every-request-eventually-answered",
-            "mission-completes",
-        ),
-        "single-help-request": (),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": (),
-        "solo-heavy": (),
-        "late-delivery": (
-            "delivery-within-bound",
-            "every-heavy-box-eventually-shared",
-            "every-request-eventually-answered",
-            "mission-completes",
-        ),
-    },
-    "three-robots-one-heavy": {
-        "": (),
-        "no-impatience-reset": ("help-answered-only-after-reset",),
-        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": ("one-active-behaviour",),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "three-robots-partial-fault": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": (),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": ("one-active-behaviour",),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "four-robots-two-heavy": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": ("one-active-behaviour",),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "four-robots-one-heavy": {
-        "": (),
-        "no-impatience-reset": ("help-answered-only-after-reset",),
-        "no-arbitration": ("at-most-two-per-task", "handshake-in-order", "joint-push-held"),
-        "parker-suppression": (),
-        "no-help-boost": (),
-        "single-help-request": ("joint-push-held",),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": (),
-        "solo-heavy": ("heavy-box-never-moves-alone",),
-        "late-delivery": ("delivery-within-bound",),
-    },
-    "three-robots-priority-crash": {
-        "": (),
-        "no-impatience-reset": (),
-        "no-arbitration": (
-            "at-most-two-per-task",
-            "handshake-in-order",
-            "priority-preemption-possible",
-        ),
-        "parker-suppression": ("priority-preemption-possible",),
-        "no-help-boost": ("priority-preemption-possible",),
-        "single-help-request": (),
-        "no-help": ("every-heavy-box-eventually-shared", "mission-completes"),
-        "no-give-up": (),
-        "no-saturation": ("motivation-bounded",),
-        "no-inhibition": ("one-active-behaviour",),
-        "solo-heavy": (),
-        "late-delivery": ("delivery-within-bound",),
-    },
+    s: {m: tuple(p for p, v in expected(s, m).items() if v == VIOLATED) for m in ["", *MUTANTS]}
+    for s in CHECKED
+    if not s.endswith("-lossy")
 }
+"""Per scenario of the matrix and mutant, the properties violated (tests/test_spin.py)."""
 
 # The counterexamples checked in under traces/: each mutant on the first scenario above that
 # catches it, every property it violates there.
@@ -219,13 +132,20 @@ ROWS = [(s, m) for s in EXPECTED for m in EXPECTED[s]]
     ("scenario", "mutant"), ROWS, ids=[f"{s}[{m or 'model'}]" for s, m in ROWS]
 )
 def test_matrix_row(scenario: str, mutant: str) -> None:
-    """spec/checking.md section 4: exactly the expected properties are violated; the others
-    hold (or are n/a)."""
-    got = _verdicts(scenario, mutant)
-    violated = {p for p, status in got.items() if status == VIOLATED}
-    assert violated == set(EXPECTED[scenario][mutant])
-    allowed = {HOLDS, NOT_APPLICABLE} | ({UNKNOWN} if (scenario, mutant) in BOUNDED else set())
-    assert {status for p, status in got.items() if p not in violated} <= allowed
+    """spec/properties.md 4.1: every property has the verdict the matrix gives it (in a
+    bounded row, one the matrix does not name may be unknown)."""
+    _agree_with_the_matrix(scenario, mutant, _verdicts(scenario, mutant))
+
+
+def _agree_with_the_matrix(scenario: str, mutant: str, got: dict[str, str]) -> None:
+    said = MATRIX.get((scenario, EVERY), {}) | MATRIX.get((scenario, mutant), {})
+    unknown_allowed = (scenario, mutant) in BOUNDED
+    wrong = [
+        f"{p}: {got[p]}, the spec says {want}"
+        for p, want in expected(scenario, mutant).items()
+        if got[p] != want and not (unknown_allowed and p not in said and got[p] == UNKNOWN)
+    ]
+    assert wrong == []
 
 
 BY_CONSTRUCTION = {"no-deadlock"}
@@ -234,15 +154,57 @@ makes them hold (spec/properties.md 3.9, section 5)."""
 
 
 def test_every_property_holds_on_the_model_and_bites() -> None:
-    """spec/checking.md section 4: the model violates nothing; every mutant is caught; every
-    property catches one, but those that hold by construction."""
+    """spec/checking.md section 4: the model violates nothing; every mutant is caught (a
+    property violated, or without a witness where the model has one); every property
+    catches one, but those that hold by construction. The matrix names only standard
+    scenarios, mutants and properties, and every scenario checked by default."""
     names = {p.name for p in CATALOGUE} - BY_CONSTRUCTION
-    assert all(EXPECTED[s][""] == () for s in EXPECTED)
-    for mutant in MUTANTS:
-        assert any(EXPECTED[s][mutant] for s in EXPECTED), f"{mutant} is caught by nothing"
-    caught = {p for s in EXPECTED for m in MUTANTS for p in EXPECTED[s][m]}
-    assert caught == names, f"never violated: {names - caught}"
-    assert set(EXPECTED) == {s for s in CHECKED if not s.endswith("-lossy")}
+    assert all(VIOLATED not in expected(s, "").values() for s in CHECKED)
+    caught: dict[str, set[str]] = {m: set() for m in MUTANTS}
+    for s in EXPECTED:
+        model = expected(s, "")
+        for m in MUTANTS:
+            caught[m] |= {p for p, v in expected(s, m).items() if v in CAUGHT and model[p] == HOLDS}
+    assert [m for m in MUTANTS if not caught[m]] == []
+    assert set().union(*caught.values()) == names
+    assert {s for s, _ in MATRIX} == set(CHECKED)
+    assert {m for _, m in MATRIX} <= {"", EVERY, *MUTANTS}
+    assert {p for said in MATRIX.values() for p in said} <= set(BY_NAME)
+    assert all(m != EVERY and not s.endswith("-lossy") for s, m in BOUNDED)
+
+
+def _claims(text: str, prop: str) -> list[tuple[str, str, str]]:
+    """(property, mutant, scenario) for each mutant named before a scenario in ``text``."""
+    found, pending = [], []
+    for name in _names(text):
+        if name in MUTANTS:
+            pending.append(name)
+        elif name in CHECKED:
+            found += [(prop, m, name) for m in pending]
+            pending = []
+    return found
+
+
+def test_the_spec_claims_only_what_the_matrix_says() -> None:
+    """spec/properties.md section 4.1 is the one place the verdicts are stated: each
+    **Mutant** entry of section 3 that pairs a mutant with a scenario, and each row of 4.2,
+    says what the matrix says (the property violated there, or without a witness)."""
+    claims = []
+    entries = re.split(r"\n### 3\.\d+ ", _section("## 3 The properties"))[1:]
+    for entry in entries:
+        prop = _names(entry.splitlines()[0])[0]
+        bullet = re.search(r"\n- \*\*Mutants?\*\*:(.*?)(?=\n- \*\*|\Z)", entry, re.S)
+        assert bullet is not None, f"spec/properties.md: {prop} names no mutant"
+        claims += _claims(bullet.group(1), prop)
+    for line in _section("### 4.2 The properties that catch each mutant").splitlines():
+        if line.startswith("| `"):
+            cells = line.strip().strip("|").split("|")
+            (mutant,) = _names(cells[0])
+            for props, scenarios in zip(cells[2].split(";"), cells[3].split(";"), strict=True):
+                claims += [(p, mutant, s) for p in _names(props) for s in _names(scenarios)]
+    assert len(claims) > 20  # the parse found the claims: a test that reads nothing fails
+    wrong = [c for c in claims if expected(c[2], c[1])[c[0]] not in CAUGHT]
+    assert wrong == []
 
 
 MISSION = (
@@ -299,6 +261,37 @@ def test_able_is_pairwise_and_reads_the_survivors() -> None:
     assert not able(WEAK_PAIR, s0._replace(alive=(0, 0, 0), remaining=(0,)))
 
 
+BOTH_ON_THE_PRIORITY_BOX = """\
+name: both-on-the-priority-box
+description: both searches take both robots to the heavy priority box b1 first
+robots:
+  - {id: r0, strength: 2}
+  - {id: r1, strength: 2}
+boxes:
+  - {id: b0, weight: 2, distance: 3, search: [1, 1], priority: 0}
+  - {id: b1, weight: 3, distance: 3, search: [1, 1], priority: 1}
+simulation:
+  ticks: 100
+"""
+
+
+def test_a_scenario_without_occasion_for_preemption_has_no_witness(tmp_path: Path) -> None:
+    """spec/decisions.md D33, spec/properties.md 3.14: no robot is ever busy with b0 while
+    b1 needs it, so the correct model has no witness: reported as `no witness`, exit 0, in
+    the line, the table and --json, not as a violation."""
+    file = tmp_path / "both.yaml"
+    file.write_text(BOTH_ON_THE_PRIORITY_BOX)
+    _, (verdict,) = check(load_scenario(file), [BY_NAME["priority-preemption-possible"]])
+    assert verdict.status == NO_WITNESS
+    done = cli("check", str(file), "--json", "--out", str(tmp_path))
+    assert done.returncode == 0
+    rows = {r["property"]: r["verdict"] for r in json.loads(done.stdout)}
+    assert rows["priority-preemption-possible"] == "no witness"
+    assert set(rows.values()) == {"holds", "no witness"}
+    text = cli("check", str(file), "--out", str(tmp_path)).stdout
+    assert "no witness" in text
+
+
 def test_a_recurrence_is_judged_by_its_kind_not_its_name() -> None:
     """spec/properties.md section 2 (recurrence), spec/checking.md section 3.1: a property of
     the kind is a search for a cycle inside one class, whatever its name; a property whose
@@ -319,7 +312,7 @@ def test_every_property_holds_on_the_lossy_scenarios(scenario: str) -> None:
     sc = load_scenario(SCENARIOS / f"{scenario}.yaml")
     graph, verdicts = check(sc, CATALOGUE)
     assert graph.complete
-    assert {v.status for v in verdicts} <= {HOLDS, NOT_APPLICABLE}
+    _agree_with_the_matrix(scenario, "", {v.prop.name: v.status for v in verdicts})
 
 
 @pytest.mark.parametrize(("scenario", "mutant"), CHECKED_IN, ids=[m for _, m in CHECKED_IN])

@@ -26,6 +26,7 @@ from reference.io import Output
 from reference.scenario_yaml import load_scenario
 
 from .conftest import STANDARD, cli
+from .test_check import EXPECTED
 
 ITF_VARS = ["tick", "robots", "boxes", "channel", "losses_left", "fired", "clock"]
 
@@ -184,7 +185,8 @@ def test_a_reader_that_stops_early_loses_no_file_and_no_exit_code(tmp_path: Path
     run.stdout.close()  # the reader goes
     assert run.wait() == 1
     assert "Traceback" not in run.stderr.read().decode()
-    assert len(list(tmp_path.glob("*.itf.json"))) == 3
+    violated = EXPECTED["two-robots-one-heavy"]["no-help"]  # spec/properties.md 4.1
+    assert len(list(tmp_path.glob("*.itf.json"))) == len(violated)
 
 
 def test_a_simulated_trace_replays_without_naming_its_scenario(tmp_path: Path) -> None:
@@ -443,7 +445,8 @@ def test_a_counterexample_that_cannot_be_written_loses_no_verdict(
     assert shown.err.endswith(
         ": No space left on device: 1 counterexample(s) not written (the verdicts printed stand)\n"
     )
-    assert len(list(tmp_path.iterdir())) == 2
+    violated = EXPECTED["two-robots-one-heavy"]["no-help"]  # spec/properties.md 4.1
+    assert len(list(tmp_path.iterdir())) == len(violated) - 1
 
 
 def test_a_refused_check_makes_no_folder(tmp_path: Path) -> None:

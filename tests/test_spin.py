@@ -34,7 +34,7 @@ from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
-from .test_check import BOUNDED, EXPECTED, WEAK_PAIR, WEAK_PAIR_CRASH
+from .test_check import BOTH_ON_THE_PRIORITY_BOX, BOUNDED, EXPECTED, WEAK_PAIR, WEAK_PAIR_CRASH
 
 LADDER = [(2, 1, 0, 0), (2, 1, 1, 0), (2, 1, 0, 1), (2, 2, 0, 0), (2, 2, 1, 0), (3, 2, 0, 0)]
 """The ladder's rungs of at most a few thousand states (model_check/bench.py)."""
@@ -106,6 +106,13 @@ def test_liveness_after_a_crash_agrees(sc: Scenario, spin: Tools) -> None:
     """spec/properties.md section 2: the claim's accepting loops need able, and its waiting
     loops do not (a stem may start where able fails); no run ending able is n/a in both."""
     _agree(sc, spin)
+
+
+def test_no_witness_agrees(spin: Tools, tmp_path: Path) -> None:
+    """spec/decisions.md D33: the twin also reports `no witness` where no run preempts."""
+    file = tmp_path / "both.yaml"
+    file.write_text(BOTH_ON_THE_PRIORITY_BOX)
+    _agree(load_scenario(file), spin)
 
 
 @pytest.mark.parametrize("rung", LADDER, ids=[ladder_scenario(*r).name for r in LADDER])

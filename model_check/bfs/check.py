@@ -3,8 +3,8 @@
 Invariants, step properties and deadlock freedom are judged while the explorer expands each
 state, so their counterexamples are shortest (BFS). Liveness (eventually, leads-to and
 recurrence) is judged on the whole graph afterwards, as lassos (``model_check.bfs.liveness``).
-A witness property holds as soon as one step is found, and is violated when the whole graph
-has none. Every other verdict is ``holds`` only when the
+A witness property holds as soon as one step is found, and has ``no witness`` when the whole
+graph has none (spec/decisions.md D33). Every other verdict is ``holds`` only when the
 exploration was exhaustive; a bound that was hit makes it ``unknown`` and names the bound
 (spec/checking.md section 2).
 """
@@ -24,6 +24,7 @@ from reference.model import State, initial, is_terminal
 from reference.scenario import Scenario
 
 HOLDS, VIOLATED, UNKNOWN, NOT_APPLICABLE = S.HOLDS, S.VIOLATED, S.UNKNOWN, S.NOT_APPLICABLE
+NO_WITNESS = S.NO_WITNESS
 
 
 class PythonEngine:
@@ -186,7 +187,7 @@ def check(
             found[p.name] = Verdict(p, HOLDS, detail)
         elif graph.complete:
             detail = f"no reachable step is a witness ({graph.states} states)"
-            found[p.name] = Verdict(p, VIOLATED, detail)
+            found[p.name] = Verdict(p, NO_WITNESS, detail)
     concerned: dict[Pred, bool] = {}
 
     def unconcerned(p: Property) -> bool:

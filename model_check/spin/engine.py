@@ -231,7 +231,7 @@ class _Search:
             self.stopped[prop.name] = None
         elif result.stopped is None:
             detail = f"no reachable step is a witness ({states} states)"
-            self.found[prop.name] = Verdict(prop, Status.VIOLATED, detail)
+            self.found[prop.name] = Verdict(prop, Status.NO_WITNESS, detail)
 
     def _liveness(self, live: list[Property]) -> None:
         """Runs of the verifier with the never claim (-a) until one finds no lasso."""
