@@ -8,8 +8,9 @@ and how it is judged (spec/properties.md section 2):
 - ``step``: ``step(scenario, s, choice, s2)`` holds on every transition;
 - ``deadlock``: no reachable state that is not terminal lacks a successor (no predicate);
 - ``eventually``, ``leads-to``: for every instance ``x``, whenever ``trigger(scenario, s)[x]``
-  holds, ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is
-  leads-to from the initial state: ``trigger`` is ``None``);
+  holds, ``goal(scenario, s)[x]`` holds then or later on every run whose cycle (or terminal
+  state) satisfies ``assumed`` (``eventually`` is leads-to from the initial state:
+  ``trigger`` is ``None``);
 - ``recurrence``: for every instance ``x``, no infinite run keeps one class forever: from no
   state on is ``persists(scenario, s)[x]`` one and the same ``c >= 0`` in every state (-1 is
   no class);
