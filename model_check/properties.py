@@ -88,12 +88,12 @@ class Property:
     goal: Instances | None = None
     persists: Classes | None = None
     instances: Callable[[Scenario], tuple[str, ...]] = lambda sc: ()
+    """What each instance of a liveness property is about, in words ("box b1"), in the order
+    of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
     assumed: Pred | None = None
     """A liveness property's assumption on runs, judged on a run's cycle or on its terminal
     state: only a run whose end satisfies it counts against the property, and where no run's
     end does, the property is n/a (spec/properties.md section 2)."""
-    """What each instance of a liveness property is about, in words ("box b1"), in the order
-    of ``goal``, ``trigger`` and ``persists``: a verdict names the instance that fails."""
 
     def lasso_detail(self, scenario: Scenario, instance: int, loops: bool) -> str:
         """A liveness verdict's words for a run that breaks ``instance``, in every engine."""
@@ -469,7 +469,7 @@ CATALOGUE: tuple[Property, ...] = (
         "every-request-eventually-answered",
         Kind.LEADS_TO,
         "handshake.md 2",
-        "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
+        "a robot that asks for help with a box eventually has a partner, or the box is at the wall",
         ABLE,
         assumed=able,
         trigger=waiting_for_help,
