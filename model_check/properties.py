@@ -8,21 +8,22 @@ and how it is judged (spec/properties.md section 2):
 - ``step``: ``step(scenario, s, choice, s2)`` holds on every transition;
 - ``deadlock``: no reachable state that is not terminal lacks a successor (no predicate);
 - ``eventually``, ``leads-to``: for every instance ``x``, whenever ``trigger(scenario, s)[x]``
-  holds, ``goal(scenario, s)[x]`` holds then or later on every run (``eventually`` is
-  leads-to from the initial state: ``trigger`` is ``None``);
+  holds, ``goal(scenario, s)[x]`` holds then or later on every run whose cycle (or terminal
+  state) satisfies ``assumed`` (``eventually`` is leads-to from the initial state:
+  ``trigger`` is ``None``);
 - ``recurrence``: for every instance ``x``, no infinite run keeps one class forever: from no
   state on is ``persists(scenario, s)[x]`` one and the same ``c >= 0`` in every state (-1 is
   no class);
 - ``witness``: some transition satisfies ``step(scenario, s, choice, s2)``: a behaviour the
-  rules must make possible (it holds once one is found, and is violated when the whole
-  graph has none).
+  rules make possible (it holds once one is found; an exhaustive graph without one is
+  ``no witness``, not a violation: the scenario may give the behaviour no occasion, D33).
 
 Predicates read states only; they never call ``step`` or re-derive a rule.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -43,6 +44,7 @@ from reference.model import (
     P_WAIT,
     PREPARED,
     PUSHING_PHASES,
+    REQUEST,
     START,
     Choice,
     Message,
@@ -107,6 +109,11 @@ class Property:
     vacuity: Trigger | None = None
     """What ``holds`` is about; None: the property is never vacuous (its kind's rule)."""
 
+    assumed: Pred | None = None
+    """A liveness property's assumption on runs, judged on a run's cycle or on its terminal
+    state: only a run whose end satisfies it counts against the property, and where no run's
+    end does, the property is n/a (spec/properties.md section 2)."""
+
     def not_applicable(self, scenario: Scenario) -> str:
         """The reason of an ``n/a`` on ``scenario`` (whose ``applies`` is false)."""
         return self.unmet(scenario) or f"assumption: {self.assumption}"
@@ -126,10 +133,26 @@ def heavy_boxes(sc: Scenario) -> list[int]:
     return [j for j, b in enumerate(sc.boxes) if b.weight > strongest]
 
 
+def can_move(sc: Scenario, strengths: Iterable[int], left: Iterable[int]) -> bool:
+    """Robots of these strengths (0: cannot push) can move every box in ``left``: one robot
+    alone if it is the only one, else every pair of them (the requester is whoever found the
+    box too heavy, and nothing re-forms a pair that is too weak: spec/properties.md 6.1)."""
+    usable = sorted(x for x in strengths if x > 0)
+    return bool(usable) and all(sc.boxes[j].weight <= sum(usable[:2]) for j in left)
+
+
+def able(sc: Scenario, s: State) -> bool:
+    """The survivors can do the work (spec/properties.md section 1). It reads alive, strength
+    and remaining only, none of which ever grows, so it is the same on every state of a
+    cycle (section 2)."""
+    alive = (x for i, x in enumerate(s.strength) if s.alive[i])
+    return can_move(sc, alive, (j for j, left in enumerate(s.remaining) if left))
+
+
 def team_able(sc: Scenario) -> bool:
-    """No robot can crash, and, whatever partial faults happen, any two robots that can push
-    at all can push every box together: the requester is whoever found the box too heavy, and
-    nothing re-forms a pair that is too weak (spec/properties.md section 6)."""
+    """No robot can crash, and the team can move every box once every partial fault has
+    fired: a scenario-wide assumption, for a property judged on steps (joint-push-held), where
+    the liveness properties judge ``able`` per run."""
     return team_unable(sc) is None
 
 
@@ -356,8 +379,15 @@ def boxes_shared(sc: Scenario, s: State) -> tuple[bool, ...]:
 
 
 def waiting_for_help(sc: Scenario, s: State) -> tuple[bool, ...]:
-    """Per (robot, box): the robot waits for help with the box, nobody accepted yet."""
-    return tuple(r.behaviour == j and r.phase == P_WAIT for r in s.robots for j in range(sc.m))
+    """Per (robot, box): the robot waits for help with the box and has just asked for it, a
+    request naming no partner (spec/properties.md 3.12: the trigger is an open request, not
+    the wait alone, which plain ALLIANCE has too, with nobody asked)."""
+    asked = {(m.sender, m.box) for m in sent(s, REQUEST) if m.b == NONE}
+    return tuple(
+        r.behaviour == j and r.phase == P_WAIT and (i, j) in asked
+        for i, r in enumerate(s.robots)
+        for j in range(sc.m)
+    )
 
 
 def answered(sc: Scenario, s: State) -> tuple[bool, ...]:
@@ -443,6 +473,11 @@ def someone_active(sc: Scenario, s: State) -> bool:
     return any(r.behaviour != IDLE for r in s.robots)
 
 
+ABLE = (
+    "on the run's cycle (or at its end), the live robots with strength left, pairwise (alone if "
+    "one is left), can move every box not at the wall"
+)
+
 CATALOGUE: tuple[Property, ...] = (
     Property(
         "one-active-behaviour",
@@ -505,7 +540,8 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.STEP,
         "handshake.md 2",
         "a pair that pushes a box jointly keeps pushing it until it is at the wall",
-        "as mission-completes, and losses never make a live robot look silent for tau",
+        "no crash; any two robots that can push at all can push every box together, after "
+        "every partial fault; losses never make a live robot look silent for tau",
         applies=never_silent,
         step=joint_push_held,
         unmet=silent_reason,
@@ -531,24 +567,22 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.EVENTUALLY,
         "decisions.md D2, D11",
         "every heavy box is eventually pushed by exactly two robots",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        ABLE,
+        assumed=able,
         goal=boxes_shared,
         instances=each_heavy_box,
-        unmet=team_unable,
         vacuity=Trigger("no heavy box", scenario=lambda sc: bool(heavy_boxes(sc))),
     ),
     Property(
         "every-request-eventually-answered",
         Kind.LEADS_TO,
         "handshake.md 2",
-        "a robot waiting for help with a box eventually has a partner, or the box is at the wall",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        "a robot that asks for help with a box eventually has a partner, or the box is at the wall",
+        ABLE,
+        assumed=able,
         trigger=waiting_for_help,
         goal=answered,
         instances=each_robot_and_box,
-        unmet=team_unable,
         vacuity=Trigger("no robot ever waited for help", state=someone_waits),
     ),
     Property(
@@ -556,11 +590,10 @@ CATALOGUE: tuple[Property, ...] = (
         Kind.EVENTUALLY,
         "model.md 5",
         "every run ends with every box at the wall",
-        "no crash; any two robots that can push at all can push every box together",
-        applies=team_able,
+        ABLE,
+        assumed=able,
         goal=mission_done,
         instances=lambda sc: ("the mission",),
-        unmet=team_unable,
     ),
     Property(
         "priority-preemption-possible",

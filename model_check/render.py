@@ -45,9 +45,20 @@ def _title(report: CheckReport) -> str:
     return f"{report.scenario.name}{' [' + report.mutant + ']' if report.mutant else ''}"
 
 
-MARKS = {Status.HOLDS: "+", Status.VIOLATED: "X", Status.UNKNOWN: "?", Status.NOT_APPLICABLE: "-"}
+MARKS = {
+    Status.HOLDS: "+",
+    Status.VIOLATED: "X",
+    Status.UNKNOWN: "?",
+    Status.NOT_APPLICABLE: "-",
+    Status.NO_WITNESS: "o",
+}
 VACUOUS_MARK = "~"
-WORDS = {Status.HOLDS: "holds", Status.VIOLATED: "VIOLATED", Status.UNKNOWN: "unknown"}
+WORDS = {
+    Status.HOLDS: "holds",
+    Status.VIOLATED: "VIOLATED",
+    Status.UNKNOWN: "unknown",
+    Status.NO_WITNESS: "no witness",
+}
 
 
 def mark(v: Verdict) -> str:
@@ -109,7 +120,7 @@ def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> li
     lines = [
         "",
         f"verdicts (+ holds, {VACUOUS_MARK} holds vacuously, X violated, ? unknown,"
-        " - not applicable):",
+        " - not applicable, o no witness):",
     ]
     for n, p in enumerate(props, 1):
         lines.append(f"  {n:>2} {p.name}")
@@ -129,6 +140,7 @@ def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
     lines = [
         f"summary: {counts['holds']} holds ({counts['vacuous']} vacuous), {counts['violated']}"
         f" VIOLATED, {counts['unknown']} unknown, {counts['n/a']} n/a"
+        + (f", {counts[Status.NO_WITNESS]} no witness" if counts[Status.NO_WITNESS] else "")
     ]
     for head, why in (("n/a", _reasons), ("vacuous", _nevers)):
         for reason, where in why(reports).items():

@@ -35,7 +35,7 @@ from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
 from .conftest import cli
-from .test_check import BOUNDED, EXPECTED
+from .test_check import BOTH_ON_THE_PRIORITY_BOX, BOUNDED, EXPECTED, WEAK_PAIR, WEAK_PAIR_CRASH
 from .test_verdict_words import LIGHT, WEAKENED
 
 LADDER = [(2, 1, 0, 0), (2, 1, 1, 0), (2, 1, 0, 1), (2, 2, 0, 0), (2, 2, 1, 0), (3, 2, 0, 0)]
@@ -121,6 +121,24 @@ def test_vacuity_and_reasons_agree(name: str, spin: Tools, tmp_path: Path) -> No
     assert any(v.vacuous for v in verdicts) or any(
         v.status == Status.NOT_APPLICABLE for v in verdicts
     )
+
+
+@pytest.mark.parametrize(
+    "sc",
+    [WEAK_PAIR, WEAK_PAIR_CRASH, dataclasses.replace(WEAK_PAIR_CRASH, mutant="no-help")],
+    ids=["weak-pair", "weak-pair-crash", "weak-pair-crash[no-help]"],
+)
+def test_liveness_after_a_crash_agrees(sc: Scenario, spin: Tools) -> None:
+    """spec/properties.md section 2: the claim's accepting loops need able, and its waiting
+    loops do not (a stem may start where able fails); no run ending able is n/a in both."""
+    _agree(sc, spin)
+
+
+def test_no_witness_agrees(spin: Tools, tmp_path: Path) -> None:
+    """spec/decisions.md D33: the twin also reports `no witness` where no run preempts."""
+    file = tmp_path / "both.yaml"
+    file.write_text(BOTH_ON_THE_PRIORITY_BOX)
+    _agree(load_scenario(file), spin)
 
 
 @pytest.mark.parametrize("rung", LADDER, ids=[ladder_scenario(*r).name for r in LADDER])

@@ -22,9 +22,9 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "(exhaustively; 'vacuous' when what it is about never happens), violated (with a "
         "shortest counterexample written to --out), unknown (which bound was hit, and how far "
         "the search got), or n/a (why the scenario breaks its assumption).",
-        epilog="exit codes: 0 every property holds or is n/a; 1 a property is violated (with "
-        "--strict, also: one is n/a or holds vacuously); 2 a bound was hit, or bad input "
-        "(spec/checking.md section 2).",
+        epilog="exit codes: 0 every property holds, is n/a or has no witness; 1 a property is "
+        "violated (with --strict, also: one is n/a, holds vacuously or has no witness); 2 a "
+        "bound was hit, or bad input (spec/checking.md section 2).",
     )
     chk.add_argument("scenario", nargs="*", help="scenario YAML files (default: the standard set)")
     chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
@@ -33,8 +33,8 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument(
         "--strict",
         action="store_true",
-        help="exit 1 when a property is n/a or holds vacuously: the scenarios must exercise "
-        "every property checked",
+        help="exit 1 when a property is n/a, holds vacuously or has no witness: the scenarios "
+        "must exercise every property checked",
     )
     add_bounds(chk, "distinct states to store")
     chk.add_argument("--max-depth", type=positive, metavar="N")

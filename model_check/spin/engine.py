@@ -43,7 +43,7 @@ from model_check.engine import (
     unknown,
 )
 from model_check.properties import Property
-from model_check.spin.generate import CHECKS, TRIGGERS
+from model_check.spin.generate import ABLE_RUNS, CHECKS, TRIGGERS
 from model_check.spin.run import Build, PanRun, SpinFailed, replay, run_pan, tools
 from model_check.spin.trail import Followed, TwinMismatch, follow
 from reference.errors import InputError
@@ -139,6 +139,7 @@ class _Search:
             # pan's depth counts steps, several per tick: at least N ticks fit
             self.depths = [1 + bounds.max_depth * build.twin.steps]
         self.found: dict[str, Verdict] = {}
+        self.concerned = True  # some run ends where the liveness assumption holds
         self.stopped: dict[str, str | None] = {}  # per property: the bound of the run judging it
         self.storage = storage
 
@@ -191,6 +192,9 @@ class _Search:
                 verdicts.append(Verdict(p, Status.NOT_APPLICABLE, p.not_applicable(sc)))
             elif p.name in self.found:
                 verdicts.append(self.found[p.name])
+            elif stopped is None and p.assumed is not None and not self.concerned:
+                detail = f"no run satisfies the assumption: {p.assumption} ({states} states)"
+                verdicts.append(Verdict(p, Status.NOT_APPLICABLE, detail))
             elif stopped is None:
                 detail = f"exhaustive, {states} states"
                 if undecided is not None and p in holding and p.name not in vacuous:
@@ -252,7 +256,7 @@ class _Search:
             self.stopped[prop.name] = None
         elif result.stopped is None:
             detail = f"no reachable step is a witness ({states} states)"
-            self.found[prop.name] = Verdict(prop, Status.VIOLATED, detail)
+            self.found[prop.name] = Verdict(prop, Status.NO_WITNESS, detail)
 
     def _vacuity(self, holding: list[Property]) -> tuple[dict[str, str], str | None]:
         """Which of ``holding`` (properties that hold) hold vacuously, with what never
@@ -293,7 +297,7 @@ class _Search:
             for p in checks.values():
                 self.stopped[p.name] = result.stopped
             if not result.acceptance:
-                return
+                break
             shown = replay(verifier, mask)
             if shown.claim_line not in self.build.twin.accepting:
                 raise SpinFailed(f"an acceptance cycle ending on line {shown.claim_line}")
@@ -305,6 +309,13 @@ class _Search:
             self.found[name] = Verdict(prop, Status.VIOLATED, detail, followed.lasso)
             self.stopped[name] = None
             del checks[CHECKS[name]]
+        assuming = [p for p in checks.values() if p.assumed is not None]
+        if assuming and not any(self.stopped[p.name] for p in assuming):
+            # No run breaks them: does any run end where their assumption holds at all?
+            result = self._pan(verifier, ["-a"], 1 << ABLE_RUNS)
+            self.concerned = result.acceptance  # found: pan stops there, and is done
+            for p in assuming:
+                self.stopped[p.name] = None if result.acceptance else result.stopped
 
 
 def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -> None:
@@ -327,6 +338,8 @@ def _confirm(scenario: Scenario, prop: Property, instance: int, run: Followed) -
                 trigger(scenario, s)[instance] and not any(goals[k:]) for k, s in enumerate(states)
             )
         breaks = breaks and (loop is not None or is_terminal(states[-1]))
+        assumed = prop.assumed
+        breaks = breaks and (assumed is None or all(assumed(scenario, s) for s in cycle))
     if not breaks:
         raise TwinMismatch(
             f"the lasso pan found for {prop.name} ({prop.instances(scenario)[instance]}) does"
