@@ -118,6 +118,14 @@ class Property:
         """The reason of an ``n/a`` on ``scenario`` (whose ``applies`` is false)."""
         return self.unmet(scenario) or f"assumption: {self.assumption}"
 
+    def no_run_assumed(self, scenario: Scenario, states: int) -> str:
+        """The reason of an ``n/a`` of a property whose assumption on runs (``assumed``) no run
+        of the exhaustive graph satisfies, in every engine; the scenario-wide reason where
+        there is one names the robots and the box (spec/checking.md 2.2)."""
+        hint = team_unable(scenario)
+        because = f": {hint}" if hint else ""
+        return f"no run ends where the survivors can move every box left{because} ({states} states)"
+
     def lasso_detail(self, scenario: Scenario, instance: int, loops: bool) -> str:
         """A liveness verdict's words for a run that breaks ``instance``, in every engine."""
         about = self.instances(scenario)[instance]
@@ -465,7 +473,7 @@ def joint_push_goes_on(sc: Scenario, s: State, choice: Choice, s2: State) -> boo
     return not choice.faults and any(shared(sc, s, j) and s2.remaining[j] for j in range(sc.m))
 
 
-def someone_waits(sc: Scenario, s: State) -> bool:
+def someone_asks(sc: Scenario, s: State) -> bool:
     return any(waiting_for_help(sc, s))
 
 
@@ -583,7 +591,7 @@ CATALOGUE: tuple[Property, ...] = (
         trigger=waiting_for_help,
         goal=answered,
         instances=each_robot_and_box,
-        vacuity=Trigger("no robot ever waited for help", state=someone_waits),
+        vacuity=Trigger("no robot ever asked for help", state=someone_asks),
     ),
     Property(
         "mission-completes",

@@ -69,45 +69,50 @@ def _rows(data: dict[str, object]) -> dict[str, dict[str, object]]:
 
 # --- 2.2 n/a says its reason -----------------------------------------------------------------
 def test_na_names_the_robot_and_the_box(tmp_path: Path) -> None:
-    """spec/checking.md 2.2: when only one robot can still push, the n/a says which robot and
-    which box, in the text, the summary and --json's reason."""
+    """spec/checking.md 2.2: when only one robot can still push, the n/a of a scenario-wide
+    assumption (joint-push-held's) says which robot and which box, in the text, the summary
+    and --json's reason; the liveness properties judge their assumption per run (spec
+    properties.md section 2) and so are decided here, on the runs where r1 keeps its strength."""
     file = _file(tmp_path, WEAKENED)
     done = cli("check", file, "--quiet", "--out", str(tmp_path / "t"))
     assert done.returncode == 0, done.stderr
-    line = next(x for x in done.stdout.splitlines() if x.startswith("  mission-completes "))
+    line = next(x for x in done.stdout.splitlines() if x.startswith("  joint-push-held "))
     assert f"n/a: {ONLY_R0} needs two" in line
     assert "any two robots" not in done.stdout  # the two-robot clause is not quoted
-    assert "summary: 9 holds (0 vacuous), 0 VIOLATED, 0 unknown, 5 n/a" in done.stdout
-    assert f"  n/a, {ONLY_R0} needs two: two-robots-one-weakened: joint-push-held," in done.stdout
+    assert "summary: 12 holds (0 vacuous), 0 VIOLATED, 0 unknown, 2 n/a" in done.stdout
+    assert f"  n/a, {ONLY_R0} needs two: two-robots-one-weakened: joint-push-held" in done.stdout
     data = _json(cli("check", file, "--json", "--out", str(tmp_path / "t")))
     rows = _rows(data)
-    assert rows["mission-completes"]["reason"] == f"{ONLY_R0} needs two"
+    assert rows["joint-push-held"]["reason"] == f"{ONLY_R0} needs two"
+    assert rows["mission-completes"]["verdict"] == "holds"
     assert rows["priority-preemption-possible"]["reason"] == "every box has priority 0"
     assert rows["one-active-behaviour"]["reason"] is None
     summary = data["summary"]
     assert isinstance(summary, dict)
-    assert summary["n/a"] == 5
+    assert summary["n/a"] == 2
     reasons = {r["reason"]: r["properties"] for r in summary["n/a_reasons"]}
-    assert reasons[f"{ONLY_R0} needs two"] == [
-        "joint-push-held",
-        "every-heavy-box-eventually-shared",
-        "every-request-eventually-answered",
-        "mission-completes",
-    ]
+    assert reasons[f"{ONLY_R0} needs two"] == ["joint-push-held"]
 
 
 def test_na_reasons_of_the_other_assumptions() -> None:
     """spec/checking.md 2.2: a crash, a pair too weak, a channel that makes a robot look
     silent, and no priorities to tell apart each name what breaks the assumption."""
     crash = load_scenario(SCENARIOS / "two-robots-one-heavy-crash.yaml")
-    assert BY_NAME["mission-completes"].not_applicable(crash) == "robot r1 may crash"
+    assert BY_NAME["joint-push-held"].not_applicable(crash) == "robot r1 may crash"
     two = load_scenario(TWO)
     weak = dataclasses.replace(
         two, boxes=(dataclasses.replace(two.boxes[0], weight=5),), name="weak"
     )
-    assert BY_NAME["every-request-eventually-answered"].not_applicable(weak) == (
+    pair = (
         "robot r0 (2) and robot r1 (2), the weakest pair once faults happen, cannot push box"
         " b0 (weight 5) together"
+    )
+    assert BY_NAME["joint-push-held"].not_applicable(weak) == pair
+    # no run of weak ends where the pair can move the box: its liveness n/a names the pair
+    (live,) = check(weak, [BY_NAME["every-request-eventually-answered"]])[1]
+    assert live.status == Status.NOT_APPLICABLE
+    assert live.detail.startswith(
+        f"no run ends where the survivors can move every box left: {pair}"
     )
     lossy = load_scenario(SCENARIOS / "two-robots-one-heavy-lossy.yaml")
     if not BY_NAME["joint-push-held"].applies(lossy):
@@ -149,7 +154,7 @@ def test_vacuous_holds_names_what_never_happened(tmp_path: Path) -> None:
     assert table.split()[1:15] == marks
     data = _json(cli("check", file, "--json", "--out", str(tmp_path / "t")))
     rows = _rows(data)
-    assert rows["every-request-eventually-answered"]["vacuous"] == "no robot ever waited for help"
+    assert rows["every-request-eventually-answered"]["vacuous"] == "no robot ever asked for help"
     assert rows["every-request-eventually-answered"]["verdict"] == "holds"
     assert rows["no-deadlock"]["vacuous"] is None
     summary = data["summary"]
@@ -262,7 +267,7 @@ def test_max_depth_is_a_bounded_verdict(tmp_path: Path) -> None:
         (TWO, ("--property", "mission-completes"), 0, 0),  # exercised
         (TWO, (), 0, 1),  # priority-preemption-possible is n/a
         ("one-robot", ("--property", "delivery-within-bound"), 0, 1),  # vacuous
-        ("weakened", ("--property", "mission-completes"), 0, 1),  # n/a
+        ("weakened", ("--property", "joint-push-held"), 0, 1),  # n/a (a scenario-wide assumption)
         (TWO, ("--mutant", "solo-heavy"), 1, 1),  # a violation
         (TWO, ("--max-states", "10"), 2, 2),  # a bound
     ],
@@ -283,6 +288,6 @@ def test_strict_exit_codes(
 def test_help_documents_the_exit_codes() -> None:
     done = cli("check", "--help")
     assert "--strict" in done.stdout
-    assert "exit codes: 0 every property holds or is n/a; 1 a property is violated" in " ".join(
-        done.stdout.split()
-    )
+    said = " ".join(done.stdout.split())
+    assert "exit codes: 0 every property holds, is n/a or has no witness; 1 a property is" in said
+    assert "(with --strict, also: one is n/a, holds vacuously or has no witness)" in said

@@ -231,7 +231,7 @@ def check(
         if not p.applies(scenario):
             verdicts.append(Verdict(p, NOT_APPLICABLE, p.not_applicable(scenario)))
         elif graph.complete and unconcerned(p):
-            detail = f"no run satisfies the assumption: {p.assumption} ({graph.states} states)"
+            detail = p.no_run_assumed(scenario, graph.states)
             verdicts.append(Verdict(p, NOT_APPLICABLE, detail))
         elif p.name in found:
             verdicts.append(found[p.name])

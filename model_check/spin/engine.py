@@ -193,7 +193,7 @@ class _Search:
             elif p.name in self.found:
                 verdicts.append(self.found[p.name])
             elif stopped is None and p.assumed is not None and not self.concerned:
-                detail = f"no run satisfies the assumption: {p.assumption} ({states} states)"
+                detail = p.no_run_assumed(sc, states)
                 verdicts.append(Verdict(p, Status.NOT_APPLICABLE, detail))
             elif stopped is None:
                 detail = f"exhaustive, {states} states"

@@ -122,7 +122,8 @@ def render(scenario: Scenario) -> Twin:
     header = (
         f"/* scenario {scenario.name}{' [' + scenario.mutant + ']' if scenario.mutant else ''} */"
     )
-    text = template.replace("@GENERATED@", "\n".join([header, *defines]))
+    # OPEN_REQUEST among the defines: the claim and the trigger assertion (19) both read it
+    text = template.replace("@GENERATED@", "\n".join([header, *defines, _open_request(scenario)]))
     claim, accepting = _claim(scenario)
     first = text.count("\n") + 1  # the claim's first line
     lines = {first + at: what for at, what in accepting.items()}
@@ -375,7 +376,6 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
         "/* spec/spin.md section 2: the liveness properties, one accepting loop per instance */",
         "#define LIVE(n) c_expr { (ha_mask >> (n)) & 1 }",
         _able(scenario),
-        _open_request(scenario),
         "never {",
         "    do",
         "    :: mid || _nr_pr <= N -> skip   /* before the initial state, or inside a tick */",
