@@ -285,7 +285,7 @@ def test_a_scenario_without_occasion_for_preemption_has_no_witness(tmp_path: Pat
     assert verdict.status == NO_WITNESS
     done = cli("check", str(file), "--json", "--out", str(tmp_path))
     assert done.returncode == 0
-    rows = {r["property"]: r["verdict"] for r in json.loads(done.stdout)}
+    rows = {r["property"]: r["verdict"] for r in json.loads(done.stdout)["verdicts"]}
     assert rows["priority-preemption-possible"] == "no witness"
     assert set(rows.values()) == {"holds", "no witness"}
     text = cli("check", str(file), "--out", str(tmp_path)).stdout
