@@ -38,6 +38,7 @@ from reference.model import (
     initial,
     is_terminal,
     options,
+    slot_name,
     step,
 )
 from reference.scenario import Scenario
@@ -122,15 +123,69 @@ def write_counterexample(
     return states, steps
 
 
-def print_path(scenario: Scenario, states: list[State], steps: list[Choice]) -> list[str]:
-    """The timeline of a path, tick by tick, with the factors of equation (1)."""
-    lines = []
-    for t, choice in enumerate(steps, 1):
+def print_path(
+    scenario: Scenario,
+    states: list[State],
+    steps: list[Choice],
+    loop: int | None = None,
+    start: int = 0,
+    full: bool = False,
+) -> list[str]:
+    """The timeline of a path from tick ``start + 1`` (spec/checking.md section 5), with the
+    factors of equation (1). Unless ``full``, only what changed: tick 0 and the last tick in
+    whole, and in between the robots whose behaviour, phase, partner, strength or life
+    changed, the boxes when one moved, every fault and message; quiet ticks fold into one
+    line. A lasso ends with the step back to ``loop``."""
+    lines: list[str] = []
+    if start == 0:
+        lines.extend(_initial_lines(scenario, states[0]))
+    quiet: list[int] = []
+    for t in range(start + 1, len(steps) + 1):
+        choice, before = steps[t - 1], states[t - 1]
         record: list[tuple[int, Any]] = []
         sent: list[Message] = []
-        after = step(scenario, states[t - 1], choice, record, sent=sent)
-        lines.extend(timeline(scenario, states[t - 1], Tick(t, choice, after, record, sent)))
+        after = step(scenario, before, choice, record, sent=sent)
+        tick = Tick(t, choice, after, record, sent)
+        if full or t == len(steps):
+            lines.extend(_quiet_line(quiet) + timeline(scenario, before, tick))
+            quiet = []
+            continue
+        changed = [i for i in range(scenario.n) if _changed(before, after, i)]
+        moved = before.remaining != after.remaining
+        if not (changed or moved or choice.faults or choice.deliver or choice.lose or sent):
+            quiet.append(t)
+            continue
+        lines.extend(_quiet_line(quiet) + timeline(scenario, before, tick, changed, moved))
+        quiet = []
+    if loop is not None:
+        lines.append(f"t={len(steps) + 1}  back to the state of t={loop}: the loop repeats")
     return lines
+
+
+def _changed(before: State, after: State, i: int) -> bool:
+    """Robot ``i`` changed in a way the compact timeline shows (motivation alone does not)."""
+    b, a = before.robots[i], after.robots[i]
+    return (
+        (b.behaviour, b.phase, b.partner) != (a.behaviour, a.phase, a.partner)
+        or before.alive[i] != after.alive[i]
+        or before.strength[i] != after.strength[i]
+    )
+
+
+def _initial_lines(scenario: Scenario, s: State) -> list[str]:
+    robots = ", ".join(
+        f"{r.name} {slot_name(scenario, s.robots[i].behaviour)}"
+        for i, r in enumerate(scenario.robots)
+    )
+    boxes = " ".join(f"{b.name}:{s.remaining[j]}" for j, b in enumerate(scenario.boxes))
+    return ["t=0", f"  {robots}; boxes {boxes}"]
+
+
+def _quiet_line(ticks: list[int]) -> list[str]:
+    if not ticks:
+        return []
+    span = f"t={ticks[0]}" if len(ticks) == 1 else f"t={ticks[0]}..{ticks[-1]}"
+    return [f"{span}  no behaviour, phase or box changes, no messages (motivation grows)"]
 
 
 def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str, Any]]:

@@ -16,8 +16,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from model_check.properties import Kind, Property, pushers
-from reference.model import IDLE, Choice, Message, State, blank_robot, slot_task
+from reference.model import IDLE, PHASES, Choice, Message, State, blank_robot, slot_name, slot_task
 from reference.scenario import Scenario
+from reference.timeline import describe_message
 
 Part = tuple[str, int]
 """A part of a state or step that can be taken out: ("robot", i), ("copy", k): the copy at
@@ -178,3 +179,45 @@ def _liveness(
         if not any(goal(sc, s)[x] for s in tail)
         and (trigger is None or any(trigger(sc, s)[x] for s in states))
     )
+
+
+def describe(
+    sc: Scenario,
+    prop: Property | None,
+    b: Breach | None,
+    states: Sequence[State],
+    loop: int | None,
+) -> str:
+    """The culprits of ``b`` in one sentence: which robots (and what they do there), which
+    box, which message; for a liveness property, the instances its loop or end never serves.
+    ``states`` is the run, ``states[t]`` at tick t."""
+    if b is None:
+        return "nothing: the property's predicate holds on every state and step of the trace"
+    last = len(states) - 1
+    if b.tick is None:
+        where = f"the loop (ticks {loop} to {last})" if loop is not None else ""
+        where = where or f"the run's end (tick {last})"
+        if prop is not None and prop.kind == Kind.RECURRENCE:
+            return f"{'; '.join(b.instances)}: the same in every state of {where}"
+        return f"{'; '.join(b.instances)}: never reached in {where}"
+    parts = []
+    if b.robots:
+        at = states[b.tick]
+        doing = [
+            f"{sc.robots[i].name} in {PHASES[at.robots[i].phase]}"
+            + (
+                f" ({slot_name(sc, at.robots[i].behaviour)})"
+                if at.robots[i].behaviour != IDLE
+                else ""
+            )
+            for i in b.robots
+        ]
+        parts.append(("robot " if len(b.robots) == 1 else "robots ") + ", ".join(doing))
+    if b.boxes:
+        names = ", ".join(sc.boxes[j].name for j in b.boxes)
+        parts.append(("box " if len(b.boxes) == 1 else "boxes ") + names)
+    for receiver, msg in b.messages:
+        to = f" to {sc.robots[receiver].name}" if receiver >= 0 else ""
+        parts.append(f"message {describe_message(sc, msg)}{to}")
+    what = "state" if prop is not None and prop.state is not None else "step"
+    return f"{what} {b.tick}: " + ("; ".join(parts) or "the state as a whole")

@@ -11,10 +11,11 @@ from typing import Any
 from model_check.conformance.explain import divergence_lines
 from model_check.conformance.oracle import Divergence
 from model_check.counterexample import print_path
+from model_check.culprits import breach, describe
 from model_check.engine import Reach, Stats, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
-from reference.model import MUTANTS
+from reference.model import MUTANTS, Choice
 
 
 # --- check ---------------------------------------------------------------------------------
@@ -83,6 +84,13 @@ def verdict_line(v: Verdict) -> str:
     return f"{WORDS[v.status]:9} {v.detail}"
 
 
+def _common(a: Sequence[Choice], b: Sequence[Choice]) -> int:
+    """The length of the longest common prefix: from one initial state, the same choices make
+    the same states."""
+    n = min(len(a), len(b))
+    return next((k for k in range(n) if a[k] != b[k]), n)
+
+
 def run_length(steps: int, loop: int | None) -> str:
     """A run's length as ``check`` and ``replay`` both say it (spec/checking.md section 5):
     every step, the one that closes a lasso included, as in ``--json``'s ``steps``."""
@@ -91,25 +99,47 @@ def run_length(steps: int, loop: int | None) -> str:
     return f"{steps + 1} steps, the last back to state {loop}"
 
 
-def check_text(report: CheckReport, quiet: bool) -> list[str]:
+def check_text(report: CheckReport, quiet: bool, full: bool = False) -> list[str]:
     """A scenario's statistics, then a line per property, with its counterexample's file and
-    (unless ``quiet``) its timeline."""
+    (unless ``quiet``) its timeline: what changed tick by tick, a prefix shared with a
+    counterexample printed above said once; ``full``: every tick whole (spec/checking.md 5)."""
     st, findings = report.findings.stats, report.findings
     how = "exhaustive" if findings.complete else f"stopped: {findings.stopped}"
     lines = [
         f"{_title(report)}: {st.states} states, {st.transitions} transitions, "
         f"{st.seconds:.1f} s, {how}, hash-collision odds {st.collision_odds:.0e}"
     ]
+    printed: list[tuple[str, list[Choice]]] = []
     for j in report.judged:
         v = j.verdict
-        lines.append(f"  {v.prop.name:36} {v.prop.kind:11} {verdict_line(v)}")
+        said = verdict_line(v)
+        if j.written is not None:
+            w = j.written
+            found = breach(report.scenario, v.prop, w.states, w.steps, w.loop)
+            if found is not None and found.tick is not None:  # a lasso's verdict names them
+                # the verdict says where already: the culprits without their "state N: "
+                said += (
+                    ": "
+                    + describe(report.scenario, v.prop, found, w.states, w.loop).split(": ", 1)[1]
+                )
+        lines.append(f"  {v.prop.name:36} {v.prop.kind:11} {said}")
         if j.written is not None:
             w = j.written
             lines.append(f"    counterexample: {w.path} ({run_length(len(w.steps), w.loop)})")
             if not quiet:
-                lines.extend(
-                    "    " + line for line in print_path(report.scenario, w.states, w.steps)
+                shared, source = max(
+                    ((_common(w.steps, steps), name) for name, steps in printed),
+                    default=(0, ""),
                 )
+                # the breaking tick is always shown; --full, today's listing, repeats prefixes
+                shared = 0 if full else min(shared, len(w.steps) - 1)
+                if shared:
+                    lines.append(f"    t=0..{shared} as in the counterexample of {source} above")
+                lines.extend(
+                    "    " + line
+                    for line in print_path(report.scenario, w.states, w.steps, w.loop, shared, full)
+                )
+                printed.append((v.prop.name, w.steps))
         if j.unwritten is not None:
             lines.append(f"    counterexample not written: {j.unwritten}")
     return lines
@@ -279,7 +309,7 @@ def replay_text(report: ReplayReport, quiet: bool) -> list[str]:
         return [f"{report.trace}: diverges: {report.problems[0].message}"]
     run = report.run
     # Not quiet, a trace of no step shows its empty timeline as an empty line.
-    lines = [] if quiet else print_path(report.scenario, run.states, run.steps) or [""]
+    lines = [] if quiet else print_path(report.scenario, run.states, run.steps, full=True) or [""]
     lines.append(
         f"{report.trace}: confirmed: {run_length(len(run.steps), run.loop)}"
         f" (scenario {report.scenario.name})"

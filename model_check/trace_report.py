@@ -11,13 +11,13 @@ page into the page.
 from __future__ import annotations
 
 import html
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
 from model_check.counterexample import TraceError, confirm, load_trace, read_run
-from model_check.culprits import Breach, breach
-from model_check.properties import BY_NAME, Kind, Property
+from model_check.culprits import Breach, breach, describe
+from model_check.properties import BY_NAME, Property
 from reference.formats.itf import state_to_itf
 from reference.model import (
     IDLE,
@@ -144,39 +144,7 @@ REASONS = (
 
 def culprit_text(page: Page) -> str:
     """The culprits in one sentence: which robots, which box, which message."""
-    b, sc = page.breach, page.scenario
-    if b is None:
-        return "nothing: the property's predicate holds on every state and step of the trace"
-    if b.tick is None:
-        where = f"the loop (ticks {page.loop} to {page.last})" if page.loop is not None else ""
-        where = where or f"the run's end (tick {page.last})"
-        if page.prop is not None and page.prop.kind == Kind.RECURRENCE:
-            return f"{'; '.join(b.instances)}: the same in every state of {where}"
-        return f"{'; '.join(b.instances)}: never reached in {where}"
-    parts = []
-    if b.robots:
-        at = page.states[b.tick]
-        doing = [
-            f"{sc.robots[i].name} in {PHASES[at.robots[i].phase]}"
-            + (
-                f" ({slot_name(sc, at.robots[i].behaviour)})"
-                if at.robots[i].behaviour != IDLE
-                else ""
-            )
-            for i in b.robots
-        ]
-        parts.append(("robot " if len(b.robots) == 1 else "robots ") + ", ".join(doing))
-    if b.boxes:
-        parts.append(("box " if len(b.boxes) == 1 else "boxes ") + _names_boxes(sc, b.boxes))
-    for receiver, msg in b.messages:
-        to = f" to {sc.robots[receiver].name}" if receiver >= 0 else ""
-        parts.append(f"message {describe_message(sc, msg)}{to}")
-    what = "state" if page.prop is not None and page.prop.state is not None else "step"
-    return f"{what} {b.tick}: " + ("; ".join(parts) or "the state as a whole")
-
-
-def _names_boxes(scenario: Scenario, boxes: Sequence[int]) -> str:
-    return ", ".join(scenario.boxes[j].name for j in boxes)
+    return describe(page.scenario, page.prop, page.breach, page.states, page.loop)
 
 
 # --- the page --------------------------------------------------------------------------------

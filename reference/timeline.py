@@ -6,6 +6,8 @@ factors in the same words.
 
 from __future__ import annotations
 
+from collections.abc import Collection
+
 from reference.model import (
     IDLE,
     JOINTLY,
@@ -75,11 +77,20 @@ def _matters(scenario: Scenario, active: int, f: Factors) -> bool:
     return bool(f.slot == active or f.previous or f.motivation or (is_help and f.sensory_feedback))
 
 
-def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
-    """The lines printed for one tick: each robot, then messages delivered, lost and sent."""
+def timeline(
+    scenario: Scenario,
+    before: State,
+    tick: Tick,
+    only: Collection[int] | None = None,
+    boxes: bool = True,
+) -> list[str]:
+    """The lines printed for one tick: each robot (or the robots ``only``), then messages
+    delivered, lost and sent, then the boxes (unless not ``boxes``)."""
     lines = [f"t={tick.tick}"]
     state = tick.state
     for i, r in enumerate(state.robots):
+        if only is not None and i not in only:
+            continue
         name = scenario.robots[i].name
         if not state.alive[i]:
             lines.append(f"  {name:<6} crashed")
@@ -111,6 +122,7 @@ def timeline(scenario: Scenario, before: State, tick: Tick) -> list[str]:
     if tick.sent:  # every broadcast, in order, even one no live robot receives (D32)
         text = ", ".join(describe_message(scenario, m) for m in tick.sent)
         lines.append(f"  {'sent':<10} {text}")
-    boxes = " ".join(f"{b.name}:{state.remaining[j]}" for j, b in enumerate(scenario.boxes))
-    lines.append(f"  {'boxes':<10} {boxes}")
+    if boxes:
+        left = " ".join(f"{b.name}:{state.remaining[j]}" for j, b in enumerate(scenario.boxes))
+        lines.append(f"  {'boxes':<10} {left}")
     return lines

@@ -42,6 +42,11 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
     chk.add_argument(
+        "--full",
+        action="store_true",
+        help="print every robot at every tick of a counterexample (default: what changed)",
+    )
+    chk.add_argument(
         "--report", action="store_true", help="write an HTML report beside each counterexample"
     )
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
@@ -73,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         if args.report:
             reports_beside(report)
         if not args.json:
-            _show(render.check_text(report, args.quiet))
+            _show(render.check_text(report, args.quiet, args.full))
     print(
         render.check_json(reports) if args.json else "\n".join(render.check_table(reports, props))
     )
