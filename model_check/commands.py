@@ -17,6 +17,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from model_check.bfs import export
 from model_check.conformance.oracle import conform, conform_trace
 from model_check.counterexample import (
     confirm,
@@ -168,6 +169,25 @@ def in_the_way(target: Path, longest: int) -> str | None:
     if not target.exists() or target.is_file():
         return None
     return "a folder" if target.is_dir() else "a pipe, a device or a socket"
+
+
+def graph_file(path: str, scenarios: Sequence[tuple[str, Scenario]], engine: str) -> None:
+    """Refuse ``--graph`` before anything runs: it exports the Python explorer's graph of
+    one scenario, to a file that can be written."""
+    if engine != "python":
+        raise UsageError(f"--graph {path}: expected --engine python (SPIN keeps no graph)")
+    if len(scenarios) != 1:
+        raise UsageError(f"--graph {path}: expected one scenario, found {len(scenarios)}")
+    export.writable(path)
+
+
+def export_graph(
+    path: str, scenario: Scenario, props: Sequence[Property], bounds: Bounds
+) -> export.Exported:
+    """Explore ``scenario`` and write its graph to ``path``, or refuse a graph too big."""
+    exported = export.explore_graph(scenario, props, bounds)
+    export.write_graph(path, scenario, exported)
+    return exported
 
 
 def check_scenario(

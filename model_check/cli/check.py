@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from model_check import commands, render
+from model_check.bfs.export import MAX_GRAPH_STATES
 from model_check.cli.arguments import Parser, add_bounds, positive
 from model_check.cli.report import reports_beside
 from model_check.engine import Stats
@@ -44,6 +45,14 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument(
         "--report", action="store_true", help="write an HTML report beside each counterexample"
     )
+    chk.add_argument(
+        "--graph",
+        metavar="FILE",
+        help="export the explored state graph of one scenario to FILE, GraphML (.graphml) or"
+        " DOT (.dot, .gv): each state with its key, depth and the invariants it breaks, each"
+        " transition with its choice and the step properties it breaks; refused above"
+        f" {MAX_GRAPH_STATES} states and with --engine spin",
+    )
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
     spin_cli.add_engine_argument(chk)
@@ -61,10 +70,17 @@ def run(args: argparse.Namespace) -> int:
     if not args.scenario and not args.json:
         _show(render.standard_set(len(files), commands.left_out()))
     scenarios = commands.load_scenarios(files, args.mutant)
+    if args.graph is not None:
+        commands.graph_file(args.graph, scenarios, args.engine)
     out = commands.prepare_out(args.out, scenarios, props)
     engine = spin_cli.engine_for(args)
     bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
+    if args.graph is not None:  # before the check: a graph too big is refused at once
+        graph = commands.export_graph(args.graph, scenarios[0][1], props, bounds).graph
+        assert graph is not None
+        if not args.json:
+            print(f"graph: {graph.states} states, {graph.transitions} transitions in {args.graph}")
     reports = []
     for file, scenario in scenarios:
         # Files first: a standard output that fails (a full disk) loses no counterexample.
