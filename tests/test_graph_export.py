@@ -161,3 +161,24 @@ def test_a_folder_that_refuses_writing_is_named(
     monkeypatch.setattr(export.tempfile, "TemporaryFile", refuse)
     with pytest.raises(export.GraphError, match="cannot write there: Permission denied"):
         export.writable(str(tmp_path / "g.graphml"))
+
+
+def test_a_broken_step_is_on_its_edge() -> None:
+    """Section 7: a step property is named on the transitions that break it, and on no
+    state; with solo-heavy one robot moves the heavy box alone."""
+    scenario = dataclasses.replace(load_scenario(TWO), mutant="solo-heavy")
+    exported = export.explore_graph(scenario, CATALOGUE, Bounds())
+    name = "heavy-box-never-moves-alone"
+    assert any(name in broken for _, _, _, broken in exported.edges)
+    assert not any(name in broken for broken in exported.breaks)
+
+
+def test_a_bound_leaves_the_graph_explored_so_far() -> None:
+    """Section 7: under --max-depth the graph is the one explored, with its bound named."""
+    exported = export.explore_graph(load_scenario(TWO), CATALOGUE, Bounds(max_depth=3))
+    assert exported.graph is not None
+    assert exported.graph.stopped == "max-depth"
+    assert len(exported.edges) == exported.graph.transitions
+    g = export.to_networkx(load_scenario(TWO), exported)
+    assert g.graph["stopped"] == "max-depth"
+    assert max(d for _, d in g.nodes(data="depth")) <= 4
