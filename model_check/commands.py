@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
 import os
 import stat
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from model_check.conformance.oracle import conform, conform_trace
@@ -83,15 +84,29 @@ def _identity(path: str) -> tuple[int, int] | str:
 # --- check ---------------------------------------------------------------------------------
 def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Property]:
     """The properties named (default: the catalogue), once the mutant is known to exist."""
-    if mutant is not None and mutant not in MUTANTS:
-        raise UsageError(f"--mutant {mutant}: expected one of {', '.join(MUTANTS)}")
+    known_mutant(mutant)
     names = names or [p.name for p in CATALOGUE]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown:
-        raise UsageError(
-            f"--property {unknown[0]}: expected one of {', '.join(BY_NAME)} (--list-properties)"
-        )
+        raise unknown_name("--property", unknown[0], BY_NAME, "check --list-properties")
     return [BY_NAME[n] for n in names]
+
+
+def known_mutant(mutant: str | None) -> None:
+    """Refuse a ``--mutant`` that names no mutant (``check`` and ``promela``)."""
+    if mutant is not None and mutant not in MUTANTS:
+        raise unknown_name("--mutant", mutant, MUTANTS, "check --list-mutants")
+
+
+def unknown_name(flag: str, name: str, known: Iterable[str], listing: str) -> UsageError:
+    """A name that is none of ``known``, with the nearest ones (a typo is the likely cause)
+    and the command that lists them all (issue 16 section 4)."""
+    near = difflib.get_close_matches(name, list(known), n=3)
+    guess = f"did you mean {' or '.join(near)}? " if near else ""
+    return UsageError(
+        f"{flag} {name}: {guess}expected one of {', '.join(known)}"
+        f" (help-alliance {listing} lists them)"
+    )
 
 
 def check_files(files: Sequence[str]) -> list[str]:

@@ -19,11 +19,17 @@ from reference.model import MUTANTS
 
 # --- check ---------------------------------------------------------------------------------
 def catalogue(props: Sequence[Property]) -> list[str]:
-    return [f"{p.name:36} {p.kind:11} {p.section:22} {p.summary}" for p in props]
+    rows = [("property", "kind", "spec section", "what it says")]
+    rows += [(p.name, p.kind, p.section, p.summary) for p in props]
+    return [f"{name:36} {kind:11} {section:22} {summary}" for name, kind, section, summary in rows]
 
 
 def mutants() -> list[str]:
-    return [f"{name:22} {mutant.summary}" for name, mutant in MUTANTS.items()]
+    rows = [
+        ("mutant", "what it changes in the rules"),
+        *((n, m.summary) for n, m in MUTANTS.items()),
+    ]
+    return [f"{name:22} {summary}" for name, summary in rows]
 
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:

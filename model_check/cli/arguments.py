@@ -3,15 +3,68 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import re
-from typing import NoReturn
+import textwrap
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Fills each paragraph of a description or epilog on its own, and keeps an indented
+    paragraph (exit codes, examples) line by line, as written."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        return "\n\n".join(
+            textwrap.indent(part, indent)
+            if part.startswith(" ")
+            else super()._fill_text(part, width, indent)
+            for part in text.split("\n\n")
+        )
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse, with a bad argument told in one line like every other bad input (exit 2)."""
+    """argparse, with a bad argument told in one line like every other bad input (exit 2),
+    and the nearest flag named for one it does not know (issue 16 section 4)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        # Each subcommand's parser sees its own leftovers first: it knows the flags they
+        # were likely meant to be, which the top parser, reporting them, does not.
+        parsed, extras = super().parse_known_args(args, namespace)
+        flags = [o[2:] for o in self._option_string_actions if o.startswith("--")]
+        for extra in extras:
+            # Compared without the dashes, which every flag shares and would make alike.
+            near = difflib.get_close_matches(extra[2:].split("=", 1)[0], flags, n=1)
+            if extra.startswith("--") and near:
+                self.error(f"unrecognized argument {extra}: did you mean --{near[0]}?")
+        return parsed, extras
 
     def error(self, message: str) -> NoReturn:
+        choice = re.fullmatch(
+            r"(argument .*: invalid choice: '(.*)') \(choose from (.*)\)", message
+        )
+        if choice is not None:  # a subcommand or a choice of a flag (--engine) misspelt
+            known = re.findall(r"'([^']*)'", choice[3])
+            near = difflib.get_close_matches(choice[2], known, n=1)
+            guess = f"did you mean {near[0]}? " if near else ""
+            message = f"{choice[1]}: {guess}expected one of {', '.join(known)}"
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def epilog(codes: Sequence[tuple[int, str]], *examples: str) -> str:
+    """The end of a subcommand's ``--help``: its exit codes, then examples (issue 16 section 4)."""
+    lines = [
+        textwrap.fill(what, 78, initial_indent=f"  {code}  ", subsequent_indent="     ")
+        for code, what in codes
+    ]
+    shown = "\n".join(f"  help-alliance {example}" for example in examples)
+    return "exit codes:\n\n" + "\n".join(lines) + "\n\nexamples:\n\n" + shown
 
 
 def whole_number(text: str) -> int:

@@ -12,11 +12,11 @@ import sys
 from pathlib import Path
 
 from model_check.bfs.check import PythonEngine
+from model_check.commands import known_mutant
 from model_check.engine import Engine
 from model_check.spin.engine import NO_MAX_STATES, SpinEngine
 from model_check.spin.generate import TwinError, render, renders
 from model_check.spin.run import tools
-from reference.model import MUTANTS
 from reference.scenario_yaml import load_scenario
 
 ENGINES = ("python", "spin")
@@ -65,8 +65,7 @@ def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore
 
 
 def run_promela(args: argparse.Namespace) -> int:
-    if args.mutant is not None and args.mutant not in MUTANTS:
-        raise TwinError(f"--mutant {args.mutant}: expected one of {', '.join(MUTANTS)}")
+    known_mutant(args.mutant)
     scenario = load_scenario(args.scenario)
     if args.mutant:
         scenario = dataclasses.replace(scenario, mutant=args.mutant)
