@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import difflib
+import errno
 import os
 import stat
 import tempfile
@@ -87,6 +88,11 @@ def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Pr
     known_mutant(mutant)
     names = names or [p.name for p in CATALOGUE]
     unknown = [n for n in names if n not in BY_NAME]
+    if unknown and unknown[0].endswith((".yaml", ".yml")):  # --property takes every name after it
+        raise UsageError(
+            f"--property {unknown[0]}: expected a property, found a scenario file: name the"
+            " scenarios before --property, or end its names with --"
+        )
     if unknown:
         raise unknown_name("--property", unknown[0], BY_NAME, "check --list-properties")
     return [BY_NAME[n] for n in names]
@@ -160,14 +166,18 @@ def prepare_out(
 
 
 def writable_folder(folder: Path, flag: str) -> None:
-    """Make ``folder`` if need be and try writing in it, or say why it cannot be written."""
+    """Say why ``folder`` cannot be written, if it cannot: tried in it, or where it would be
+    made, in the nearest folder above it. Nothing is made here: the folder is made with its
+    first counterexample, so a run with none leaves none (issue 16 section 4)."""
     if folder.is_symlink() and not folder.exists():
         raise UsageError(f"{flag} {folder}: expected a folder, found a symbolic link to nothing")
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{flag} {folder}: expected a folder, found a file")
+    above = next(p for p in (folder, *folder.absolute().parents) if p.exists())
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
+        if not above.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, f"{above} is a file")
+        with tempfile.TemporaryFile(dir=above):
             pass
     except OSError as e:
         raise UsageError(f"{flag} {folder}: cannot write there: {e.strerror or e}") from None
@@ -205,6 +215,7 @@ def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
         return Judged(v)
     path = trace_path(out, scenario, v.prop.name)
     try:
+        out.mkdir(parents=True, exist_ok=True)
         states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
     except OSError as e:  # a disk that fills up on the way: the verdicts still stand
         return Judged(v, unwritten=f"{e.filename or path}: {e.strerror or e}")

@@ -4,9 +4,13 @@ no empty counterexample folder, a whole ``--help``, and a file told by its conte
 
 from __future__ import annotations
 
+import argparse
+import re
+from pathlib import Path
+
 import pytest
 
-from model_check.cli import main
+from model_check.cli import COMMANDS, main, parser
 
 
 def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
@@ -105,3 +109,98 @@ def test_the_listings_have_column_headers(
     starts = [i for i, c in enumerate(first) if c != " " and (i == 0 or first[i - 1] == " ")]
     assert second[starts[1] - 1] == " "
     assert second[starts[1]] != " "
+
+
+TWO = "spec/scenarios/two-robots-one-heavy.yaml"
+
+
+@pytest.mark.parametrize(
+    "names",
+    [
+        ("--property", "mission-completes", "no-deadlock"),
+        ("--property", "mission-completes", "--property", "no-deadlock"),
+    ],
+)
+def test_property_takes_names_after_it_or_one_each(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, names: tuple[str, ...]
+) -> None:
+    """Issue 16 section 4, README "check": ``--property a b`` and ``--property a
+    --property b`` check the same two properties; the synopsis puts the scenarios first."""
+    code, out, err = run(
+        capsys, "check", TWO, *names, "--mutant", "no-help", "--out", str(tmp_path)
+    )
+    assert code == 1, err
+    # Named anywhere in the output, however the report is laid out: only these two are.
+    assert "mission-completes" in out
+    assert "no-deadlock" in out
+    assert "one-active-behaviour" not in out
+    _, shown, _ = run(capsys, "check", "--help")
+    assert "usage: help-alliance check [SCENARIO ...] [--property NAME [NAME ...]]" in shown
+
+
+def test_a_scenario_after_property_is_told_where_it_goes(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Issue 16 section 4: --property takes every name up to the next flag, so a scenario
+    after it is told to go before it (or after --), in one line, exit 2."""
+    code, out, err = run(capsys, "check", "--property", "mission-completes", TWO)
+    assert (code, out) == (2, "")
+    assert err == (
+        f"help-alliance: error: --property {TWO}: expected a property, found a scenario file:"
+        " name the scenarios before --property, or end its names with --\n"
+    )
+
+
+def test_check_makes_its_out_folder_only_for_a_counterexample(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Issue 16 section 4: ``check`` writes a counterexample folder only when it has a
+    counterexample to write, and --help says the default."""
+    out = tmp_path / "new" / "deep"
+    code, _, err = run(capsys, "check", TWO, "--property", "mission-completes", "--out", str(out))
+    assert code == 0, err
+    assert list(tmp_path.iterdir()) == []
+    code, _, err = run(
+        capsys,
+        "check",
+        TWO,
+        "--mutant",
+        "no-help",
+        "--property",
+        "mission-completes",
+        "--out",
+        str(out),
+    )
+    assert code == 1, err
+    assert [p.name for p in out.iterdir()] == [
+        "two-robots-one-heavy.mission-completes.no-help.itf.json"
+    ]
+    _, shown, _ = run(capsys, "check", "--help")
+    assert "made when there is one to\n                        write (default: traces)" in shown
+
+
+def subcommands() -> dict[str, argparse.ArgumentParser]:
+    (action,) = (a for a in parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_every_help_describes_every_flag_and_ends_with_codes_and_examples(name: str) -> None:
+    """Issue 16 section 4: every flag in --help has a description; each subcommand's help
+    ends with its exit codes and two examples, each a line of that subcommand."""
+    command = subcommands()[name]
+    undescribed = [a.dest for a in command._actions if not a.help]
+    assert undescribed == []
+    shown = command.format_help()
+    codes, examples = shown.split("\nexit codes:\n")[1].split("\nexamples:\n")
+    assert re.fullmatch(r"(  \d+  .*\n(     .*\n)*)+", codes), codes
+    lines = examples.splitlines()
+    assert len(lines) == 2
+    assert all(line.startswith(f"  help-alliance {name} ") for line in lines)
+
+
+def test_help_says_progress_turns_itself_on_at_a_terminal() -> None:
+    """Issue 16 section 4: say that --progress turns itself on at a terminal (as check.run
+    does, when stderr is one)."""
+    shown = " ".join(subcommands()["check"].format_help().split())
+    assert "--progress report progress on stderr (on by itself when stderr is a terminal)" in shown

@@ -11,14 +11,13 @@ from typing import Any, NoReturn
 
 
 class HelpFormatter(argparse.HelpFormatter):
-    """Fills each paragraph of a description or epilog on its own, and keeps an indented
-    paragraph (exit codes, examples) line by line, as written."""
+    """Fills each paragraph of a description or epilog on its own, and keeps a paragraph of
+    indented lines under a heading (exit codes, examples) line by line, as written."""
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
+        fill = super()._fill_text  # bound here: super() takes no arguments only out here
         return "\n\n".join(
-            textwrap.indent(part, indent)
-            if part.startswith(" ")
-            else super()._fill_text(part, width, indent)
+            textwrap.indent(part, indent) if "\n " in part else fill(part, width, indent)
             for part in text.split("\n\n")
         )
 
@@ -64,7 +63,7 @@ def epilog(codes: Sequence[tuple[int, str]], *examples: str) -> str:
         for code, what in codes
     ]
     shown = "\n".join(f"  help-alliance {example}" for example in examples)
-    return "exit codes:\n\n" + "\n".join(lines) + "\n\nexamples:\n\n" + shown
+    return "exit codes:\n" + "\n".join(lines) + "\n\nexamples:\n" + shown
 
 
 def whole_number(text: str) -> int:
@@ -113,7 +112,12 @@ def add_bounds(
     """The explorer's bounds, shared by check and conform (spec/checking.md section 1);
     ``memory`` says what ``--max-memory`` is when not given."""
     command.add_argument("--max-states", type=positive, metavar="N", help=states)
-    command.add_argument("--max-seconds", type=seconds, metavar="S")
+    command.add_argument(
+        "--max-seconds",
+        type=seconds,
+        metavar="S",
+        help="wall-clock bound in seconds (default: none)",
+    )
     command.add_argument(
         "--max-memory",
         type=positive,

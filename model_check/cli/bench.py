@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from model_check.bench import run_bench as run
-from model_check.cli.arguments import Parser, positive, seconds
+from model_check.cli.arguments import Parser, epilog, positive, seconds
 
 __all__ = ["add_parser", "run"]
 
@@ -23,7 +23,17 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "states and transitions found; seconds of wall clock (for spin including spin -a and "
         "the C compiler); states/s and trans/s; peak MiB, the resident peak; B/state, the "
         "rung's growth in resident memory per state (python, given from 10,000 states) or "
-        "pan's state store per state (spin); status: exhaustive, or the bound that ended it.",
+        "pan's state store per state (spin); status: exhaustive, or the bound that ended it."
+        + "\n\n"
+        + epilog(
+            [
+                (0, "the bench ran (a target missed is told, not an exit code)"),
+                (2, "bad input"),
+                (130, "stopped by Ctrl-C, the rungs done printed"),
+            ],
+            "bench --only standard --rung-seconds 10",
+            "bench --engine both --max-rungs 3 --json",
+        ),
     )
     bench.add_argument(
         "--rung-seconds",

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from model_check import commands, render
-from model_check.cli.arguments import Parser, add_bounds, positive
+from model_check.cli.arguments import Parser, add_bounds, epilog, positive
 from model_check.cli.report import reports_beside
 from model_check.engine import Stats
 from model_check.properties import CATALOGUE
@@ -22,14 +22,40 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "(exhaustively; 'vacuous' when what it is about never happens), violated (with a "
         "shortest counterexample written to --out), unknown (which bound was hit, and how far "
         "the search got), or n/a (why the scenario breaks its assumption).",
-        epilog="exit codes: 0 every property holds, is n/a or has no witness; 1 a property is "
-        "violated (with --strict, also: one is n/a, holds vacuously or has no witness); 2 a "
-        "bound was hit, or bad input (spec/checking.md section 2).",
+        usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]] [--mutant NAME]"
+        " [options]",
+        epilog=epilog(
+            [
+                (0, "every property holds, is n/a or has no witness"),
+                (
+                    1,
+                    "a property is violated (with --strict, also: one is n/a, holds vacuously "
+                    "or has no witness)",
+                ),
+                (2, "a bound was hit (spec/checking.md section 2), or bad input"),
+            ],
+            "check --mutant no-help",
+            "check spec/scenarios/two-robots-one-heavy.yaml --property mission-completes"
+            " no-deadlock",
+        ),
     )
-    chk.add_argument("scenario", nargs="*", help="scenario YAML files (default: the standard set)")
-    chk.add_argument("--property", action="append", metavar="NAME", help="check only these")
+    chk.add_argument(
+        "scenario",
+        nargs="*",
+        metavar="SCENARIO",
+        help="scenario YAML files (default: the standard set); before --property, whose names"
+        " run to the next flag, or after --",
+    )
+    chk.add_argument(
+        "--property",
+        nargs="+",
+        action="extend",
+        metavar="NAME",
+        help="check only these properties (default: all of --list-properties); names after"
+        " one --property, or one each, alike",
+    )
     chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
-    chk.add_argument("--json", action="store_true", help="print the verdicts as JSON")
+    chk.add_argument("--json", action="store_true", help="print the verdicts as JSON, not as text")
     chk.add_argument(
         "--strict",
         action="store_true",
@@ -37,9 +63,20 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "must exercise every property checked",
     )
     add_bounds(chk, "distinct states to store")
-    chk.add_argument("--max-depth", type=positive, metavar="N")
-    chk.add_argument("--progress", action="store_true", help="report progress on stderr")
-    chk.add_argument("--out", default="traces", help="folder for counterexamples (traces)")
+    chk.add_argument(
+        "--max-depth", type=positive, metavar="N", help="explore no deeper than N steps"
+    )
+    chk.add_argument(
+        "--progress",
+        action="store_true",
+        help="report progress on stderr (on by itself when stderr is a terminal)",
+    )
+    chk.add_argument(
+        "--out",
+        default="traces",
+        metavar="DIR",
+        help="folder for counterexamples, made when there is one to write (default: traces)",
+    )
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
     chk.add_argument(
         "--report", action="store_true", help="write an HTML report beside each counterexample"

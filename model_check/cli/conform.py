@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from model_check import commands, render
-from model_check.cli.arguments import Parser, add_bounds
+from model_check.cli.arguments import Parser, add_bounds, epilog
 from model_check.engine import default_memory_mib
 
 MEMORY_MIB = 1024
@@ -23,6 +23,15 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "run of SCENARIO and say whether the model allows it: conforms (exit 0), diverges at "
         "a line, with what the model allows there and why (exit 1), or unknown when a bound "
         "is hit (exit 2). What the log leaves out is searched.",
+        epilog=epilog(
+            [
+                (0, "the log conforms"),
+                (1, "it diverges"),
+                (2, "a bound was hit, or bad input (a scenario, a log, a flag)"),
+            ],
+            "conform spec/scenarios/two-robots-one-heavy.yaml run.jsonl",
+            "conform spec/scenarios/two-robots-one-heavy.yaml run.itf.json --json",
+        ),
     )
     con.add_argument("scenario", help="the scenario YAML the run used")
     con.add_argument("log", help="an event log (JSON Lines), or an ITF trace named *.itf.json")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from model_check.cli.arguments import Parser
+from model_check.cli.arguments import Parser, epilog
 from model_check.report import CheckReport
 from model_check.trace_report import read_page, render
 from reference.io import write_text
@@ -18,10 +18,12 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         description="Read an ITF trace (a counterexample of check, a trace of simulate), "
         "confirm every step through the model as replay does, and write one self-contained "
         "HTML page: the verdict and its culprits, a message sequence chart, the motivation of "
-        "each robot over time, and the step table. Exit codes: 0 the page is written; 2 bad "
-        "input (not a trace, or a trace replay rejects). Examples: help-alliance report "
-        "traces/two-robots-one-heavy.mission-completes.no-help.itf.json; help-alliance report "
-        "run.itf.json -o run.html",
+        "each robot over time, and the step table.",
+        epilog=epilog(
+            [(0, "the page is written"), (2, "bad input (not a trace, or a trace replay rejects)")],
+            "report traces/two-robots-one-heavy.mission-completes.no-help.itf.json",
+            "report run.itf.json -o run.html",
+        ),
     )
     rep.add_argument("trace", help="an .itf.json trace")
     rep.add_argument(

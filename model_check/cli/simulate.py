@@ -8,7 +8,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from model_check import commands, counterexample
-from model_check.cli.arguments import Parser, natural, positive
+from model_check.cli.arguments import Parser, epilog, natural, positive
 from model_check.commands import UsageError
 from model_check.counterexample import portable
 from model_check.standard import DEFAULT_SCENARIO, ROOT
@@ -30,6 +30,15 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help="run one scenario, print a timeline, write an ITF trace",
         description="Run a scenario with a seeded environment; print a timeline; "
         "optionally write the trace as ITF JSON.",
+        epilog=epilog(
+            [
+                (0, "the mission completed"),
+                (1, "it did not complete within the tick budget"),
+                (2, "bad input (a scenario, a flag, an output path)"),
+            ],
+            "simulate spec/scenarios/two-robots-one-heavy.yaml --seed 7",
+            "simulate --quiet --out run.itf.json --log run.jsonl",
+        ),
     )
     sim.add_argument(
         "scenario",

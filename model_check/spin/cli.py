@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from model_check.bfs.check import PythonEngine
+from model_check.cli.arguments import epilog
 from model_check.commands import known_mutant
 from model_check.engine import Engine
 from model_check.spin.engine import NO_MAX_STATES, SpinEngine
@@ -58,6 +59,11 @@ def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore
         description="Write a self-contained Promela model of SCENARIO: the state of "
         "reference.model, one stored SPIN state per tick, the rules of spec/model.md in their "
         "order, the properties as assertions and a never claim (spec/spin.md).",
+        epilog=epilog(
+            [(0, "the model is written"), (2, "bad input (a scenario, a mutant, an output path)")],
+            "promela spec/scenarios/two-robots-one-heavy.yaml --out two.pml",
+            "promela spec/scenarios/two-robots-one-heavy.yaml --mutant no-help | less",
+        ),
     )
     pml.add_argument("scenario", help="scenario YAML")
     pml.add_argument("--mutant", metavar="NAME", help="render a named variant of the rules")
