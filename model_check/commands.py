@@ -33,6 +33,7 @@ from model_check.report import CheckReport, ConformReport, Judged, ReplayReport,
 from model_check.standard import SCENARIOS, checked
 from reference.errors import InputError
 from reference.formats.event_log import open_log
+from reference.formats.kind import ITF, file_kind
 from reference.model import MUTANTS
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
@@ -234,9 +235,11 @@ def unwritten(reports: Sequence[CheckReport]) -> UsageError | None:
 
 # --- conform and replay ----------------------------------------------------------------------
 def conform_file(scenario_file: str, log: str, bounds: Bounds) -> ConformReport:
-    """Judge an event log, or an ITF trace (a name ending in ``.itf.json``), of a run."""
+    """Judge an event log, or an ITF trace, of a run: told by its content (issue 16 section
+    4), or where that cannot be looked at (a pipe), by a name ending in ``.itf.json``."""
     scenario = load_scenario(scenario_file)
-    if log.endswith(".itf.json"):
+    kind = file_kind(log)
+    if kind == ITF or (kind is None and log.endswith(".itf.json")):
         verdict = conform_trace(scenario, log)
     else:
         with open_log(log, scenario) as reader:  # judged as it is read, within the bounds

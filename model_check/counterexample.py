@@ -27,6 +27,7 @@ from reference.formats.itf import (
     trace_text,
     trace_to_itf,
 )
+from reference.formats.kind import LOG, file_kind
 from reference.formats.strict_json import strict_json
 from reference.io import read_input, write_text
 from reference.model import (
@@ -189,9 +190,16 @@ def read_trace(path: str) -> dict[str, Any]:
             found = quote(trace["states"]) if "states" in trace else "nothing: the field is missing"
             raise Invalid(f"states: expected a list of states, found {found}")
         _meta(trace)
-    except json.JSONDecodeError as e:
-        raise TraceError(f"{path}:{e.lineno}: expected JSON: {e.msg} (column {e.colno})") from None
-    except Invalid as e:
+    except (json.JSONDecodeError, Invalid) as e:
+        if file_kind(path) == LOG:  # the other format: say which command takes it
+            raise TraceError(
+                f"{path}: expected an ITF trace, found an event log: help-alliance conform"
+                f" SCENARIO {path} judges it"
+            ) from None
+        if isinstance(e, json.JSONDecodeError):
+            raise TraceError(
+                f"{path}:{e.lineno}: expected JSON: {e.msg} (column {e.colno})"
+            ) from None
         raise TraceError(f"{path}: {e}") from None
     return trace
 

@@ -5,6 +5,7 @@ no empty counterexample folder, a whole ``--help``, and a file told by its conte
 from __future__ import annotations
 
 import argparse
+import json
 import re
 from pathlib import Path
 
@@ -204,3 +205,46 @@ def test_help_says_progress_turns_itself_on_at_a_terminal() -> None:
     does, when stderr is one)."""
     shown = " ".join(subcommands()["check"].format_help().split())
     assert "--progress report progress on stderr (on by itself when stderr is a terminal)" in shown
+
+
+@pytest.fixture(scope="module")
+def run_files(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """A trace and an event log of one run of TWO, named for neither kind (``run.json``,
+    ``run.txt``)."""
+    folder = tmp_path_factory.mktemp("run")
+    trace, log = folder / "run.json", folder / "run.txt"
+    assert main(["simulate", TWO, "--quiet", "--out", str(trace), "--log", str(log)]) == 0
+    return trace, log
+
+
+@pytest.mark.parametrize("command", ["replay", "report"])
+def test_a_command_given_an_event_log_names_the_one_that_takes_it(
+    capsys: pytest.CaptureFixture[str], run_files: tuple[Path, Path], command: str
+) -> None:
+    """Issue 16 section 4: replay (and report) given an event log tell it by its header
+    line and name conform, in one line, exit 2."""
+    _, log = run_files
+    code, out, err = run(capsys, command, str(log))
+    assert (code, out) == (2, "")
+    assert err == (
+        f"help-alliance: error: {log}: expected an ITF trace, found an event log:"
+        f" help-alliance conform SCENARIO {log} judges it\n"
+    )
+
+
+def test_conform_tells_a_trace_from_a_log_by_content(
+    capsys: pytest.CaptureFixture[str], run_files: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """Issue 16 section 4: conform given an ITF trace without the .itf.json suffix judges
+    it as a trace, and a log named .itf.json as a log: both conform."""
+    trace, log = run_files
+    misnamed = tmp_path / "log.itf.json"
+    misnamed.write_bytes(log.read_bytes())
+    for given in (trace, misnamed):
+        code, out, err = run(capsys, "conform", TWO, str(given))
+        assert code == 0, err
+        assert out.startswith(f"{given}: conforms"), out
+    one_line = tmp_path / "flat"
+    one_line.write_text(json.dumps(json.loads(trace.read_text())))  # ITF on a single line
+    code, out, err = run(capsys, "conform", TWO, str(one_line))
+    assert code == 0, err

@@ -34,7 +34,10 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         ),
     )
     con.add_argument("scenario", help="the scenario YAML the run used")
-    con.add_argument("log", help="an event log (JSON Lines), or an ITF trace named *.itf.json")
+    con.add_argument(
+        "log",
+        help="an event log (JSON Lines) or an ITF trace, told apart by their content",
+    )
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
     add_bounds(
         con,
