@@ -15,7 +15,7 @@ class HelpFormatter(argparse.HelpFormatter):
     indented lines under a heading (exit codes, examples) line by line, as written."""
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
-        fill = super()._fill_text  # bound here: super() takes no arguments only out here
+        fill = super()._fill_text  # bound out here: a bare super() fails inside a generator
         return "\n\n".join(
             textwrap.indent(part, indent) if "\n " in part else fill(part, width, indent)
             for part in text.split("\n\n")
@@ -37,10 +37,10 @@ class Parser(argparse.ArgumentParser):
         # were likely meant to be, which the top parser, reporting them, does not.
         parsed, extras = super().parse_known_args(args, namespace)
         flags = [o[2:] for o in self._option_string_actions if o.startswith("--")]
-        for extra in extras:
+        for extra in (e for e in extras if e.startswith("--")):
             # Compared without the dashes, which every flag shares and would make alike.
             near = difflib.get_close_matches(extra[2:].split("=", 1)[0], flags, n=1)
-            if extra.startswith("--") and near:
+            if near:
                 self.error(f"unrecognized argument {extra}: did you mean --{near[0]}?")
         return parsed, extras
 
