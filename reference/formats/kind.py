@@ -30,7 +30,7 @@ def file_kind(path: str) -> str | None:
         return ITF
     try:
         head = json.loads(first)
-    except ValueError:  # a longer line cut short, or not JSON at all
+    except (ValueError, RecursionError):  # a longer line cut short, not JSON, too deep
         opens = first.lstrip().startswith(b"{")
         return ITF if opens and (b'"states"' in first or b'"vars"' in first) else None
     if isinstance(head, dict) and head.get("format") == FORMAT:
