@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import difflib
+import errno
 import os
 import stat
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from model_check.bfs import export
@@ -32,6 +34,7 @@ from model_check.report import CheckReport, ConformReport, Judged, ReplayReport,
 from model_check.standard import SCENARIOS, checked
 from reference.errors import InputError
 from reference.formats.event_log import open_log
+from reference.formats.kind import ITF, file_kind
 from reference.model import MUTANTS
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
@@ -84,15 +87,34 @@ def _identity(path: str) -> tuple[int, int] | str:
 # --- check ---------------------------------------------------------------------------------
 def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Property]:
     """The properties named (default: the catalogue), once the mutant is known to exist."""
-    if mutant is not None and mutant not in MUTANTS:
-        raise UsageError(f"--mutant {mutant}: expected one of {', '.join(MUTANTS)}")
+    known_mutant(mutant)
     names = names or [p.name for p in CATALOGUE]
     unknown = [n for n in names if n not in BY_NAME]
-    if unknown:
+    if unknown and unknown[0].endswith((".yaml", ".yml")):  # --property takes every name after it
         raise UsageError(
-            f"--property {unknown[0]}: expected one of {', '.join(BY_NAME)} (--list-properties)"
+            f"--property {unknown[0]}: expected a property, found a scenario file: name the"
+            " scenarios before --property, or end its names with --"
         )
+    if unknown:
+        raise unknown_name("--property", unknown[0], BY_NAME, "check --list-properties")
     return [BY_NAME[n] for n in names]
+
+
+def known_mutant(mutant: str | None) -> None:
+    """Refuse a ``--mutant`` that names no mutant (``check`` and ``promela``)."""
+    if mutant is not None and mutant not in MUTANTS:
+        raise unknown_name("--mutant", mutant, MUTANTS, "check --list-mutants")
+
+
+def unknown_name(flag: str, name: str, known: Iterable[str], listing: str) -> UsageError:
+    """A name that is none of ``known``, with the nearest ones (a typo is the likely cause)
+    and the command that lists them all (issue 16 section 4)."""
+    near = difflib.get_close_matches(name, list(known), n=3)
+    guess = f"did you mean {' or '.join(near)}? " if near else ""
+    return UsageError(
+        f"{flag} {name}: {guess}expected one of {', '.join(known)}"
+        f" (help-alliance {listing} lists them)"
+    )
 
 
 def check_files(files: Sequence[str]) -> list[str]:
@@ -146,14 +168,18 @@ def prepare_out(
 
 
 def writable_folder(folder: Path, flag: str) -> None:
-    """Make ``folder`` if need be and try writing in it, or say why it cannot be written."""
+    """Say why ``folder`` cannot be written, if it cannot: tried in it, or where it would be
+    made, in the nearest folder above it. Nothing is made here: the folder is made with its
+    first counterexample, so a run with none leaves none (issue 16 section 4)."""
     if folder.is_symlink() and not folder.exists():
         raise UsageError(f"{flag} {folder}: expected a folder, found a symbolic link to nothing")
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{flag} {folder}: expected a folder, found a file")
+    above = next(p for p in (folder, *folder.absolute().parents) if p.exists())
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
+        if not above.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, f"{above} is a file")
+        with tempfile.TemporaryFile(dir=above):
             pass
     except OSError as e:
         raise UsageError(f"{flag} {folder}: cannot write there: {e.strerror or e}") from None
@@ -210,6 +236,7 @@ def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
         return Judged(v)
     path = trace_path(out, scenario, v.prop.name)
     try:
+        out.mkdir(parents=True, exist_ok=True)
         states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)
     except OSError as e:  # a disk that fills up on the way: the verdicts still stand
         return Judged(v, unwritten=f"{e.filename or path}: {e.strerror or e}")
@@ -228,9 +255,11 @@ def unwritten(reports: Sequence[CheckReport]) -> UsageError | None:
 
 # --- conform and replay ----------------------------------------------------------------------
 def conform_file(scenario_file: str, log: str, bounds: Bounds) -> ConformReport:
-    """Judge an event log, or an ITF trace (a name ending in ``.itf.json``), of a run."""
+    """Judge an event log, or an ITF trace, of a run: told by its content (issue 16 section
+    4), or where that cannot be looked at (a pipe), by a name ending in ``.itf.json``."""
     scenario = load_scenario(scenario_file)
-    if log.endswith(".itf.json"):
+    kind = file_kind(log)
+    if kind == ITF or (kind is None and log.endswith(".itf.json")):
         verdict = conform_trace(scenario, log)
     else:
         with open_log(log, scenario) as reader:  # judged as it is read, within the bounds
