@@ -108,7 +108,8 @@ class Scenario:
     simulation: Simulation = Simulation()
     description: str = ""
     source: str = "<memory>"
-    mutant: str = ""  # a named variant of the rules (reference.model.MUTANTS); "" is the model
+    mutant: str = ""  # a named mutant of the rules (reference.model.MUTANTS); "" is none
+    variant: str = "help"  # the model compared (reference.model.VARIANTS); "help" is the paper's
 
     # Cached: the model reads them a few times per robot per tick.
     @functools.cached_property

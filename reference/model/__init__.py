@@ -31,7 +31,7 @@ from .motivation import (
     Reasons,
     SensoryFeedback,
 )
-from .rules import MODEL, MUTANTS, Mutant, Rules, rules_of
+from .rules import MODEL, MUTANTS, VARIANTS, Mutant, Rules, Variant, rules_of
 from .state import (
     ACCEPT,
     DECLARE,
@@ -103,6 +103,7 @@ __all__ = [
     "REQUESTER_PHASES",
     "SEARCH_PHASES",
     "START",
+    "VARIANTS",
     "Acquiescence",
     "ActivitySuppression",
     "Choice",
@@ -120,6 +121,7 @@ __all__ = [
     "Rules",
     "SensoryFeedback",
     "State",
+    "Variant",
     "blank_robot",
     "choices",
     "clock_cap",

@@ -106,6 +106,20 @@ MUTANTS: Final = {
 is a test of the properties, never a model."""
 
 
+class Variant(NamedTuple):
+    """A model to compare with the paper's: what it is, and the rules it runs."""
+
+    summary: str
+    rules: Rules
+
+
+VARIANTS: Final = {
+    "help": Variant("the model: help-supporting ALLIANCE, the paper's rules", MODEL),
+}
+"""Models compared in the experiment (issue 15), each a documented model of its own, never a
+test of the properties as a mutant is; ``scenario.variant`` names one."""
+
+
 def rules_of(scenario: Scenario) -> Rules:
-    """The rules a scenario runs: the model's, or those of the mutant it names."""
-    return MUTANTS[scenario.mutant].rules if scenario.mutant else MODEL
+    """The rules a scenario runs: those of the mutant it names, else of its variant."""
+    return MUTANTS[scenario.mutant].rules if scenario.mutant else VARIANTS[scenario.variant].rules
