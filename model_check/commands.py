@@ -55,7 +55,9 @@ def bounds(
 
 
 # --- simulate ------------------------------------------------------------------------------
-def simulate_outputs(scenario_file: str, out: str | None, log: str | None) -> None:
+def simulate_outputs(
+    scenario_file: str, out: str | None, log: str | None, plot: str | None = None
+) -> None:
     """Refuse an output of ``simulate`` that would replace the scenario, the other output or
     the standard output, where the timeline and the outcome go. Files are told apart by what
     they are (device and inode, through links and hard links)."""
@@ -64,7 +66,7 @@ def simulate_outputs(scenario_file: str, out: str | None, log: str | None) -> No
         shown = os.fstat(1)
         if stat.S_ISREG(shown.st_mode) or stat.S_ISFIFO(shown.st_mode):  # not /dev/null
             written[shown.st_dev, shown.st_ino] = "the standard output"
-    for flag, value in (("--out", out), ("--log", log)):
+    for flag, value in (("--out", out), ("--log", log), ("--plot", plot)):
         if value is None:
             continue
         if Path(value).is_dir() or not Path(os.path.realpath(value)).parent.is_dir():

@@ -79,9 +79,12 @@ class TraceError(InputError):
     """A trace file that cannot be read as a trace of this model (exit 2)."""
 
 
-def trace_path(folder: Path, scenario: Scenario, prop: str) -> Path:
+def trace_path(folder: Path, scenario: Scenario, prop: str, cell: str = "") -> Path:
+    """Where a counterexample of ``prop`` goes; ``cell`` names a sweep's parameter values
+    (``lambda=6,psi=4``, spec/sweep.md section 4)."""
     suffix = f".{scenario.mutant}" if scenario.mutant else ""
-    return folder / f"{scenario.name}.{prop}{suffix}.itf.json"
+    at = f".{cell}" if cell else ""
+    return folder / f"{scenario.name}{at}.{prop}{suffix}.itf.json"
 
 
 def replay(scenario: Scenario, indices: list[int]) -> list[tuple[Choice, State]]:

@@ -86,6 +86,25 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     return scenario
 
 
+def with_params(text: str, values: Mapping[str, object], source: str = "<string>") -> str:
+    """The YAML text of the scenario ``text`` with each parameter of ``values`` (named as a file
+    names it, a key of ``PARAM_FIELDS``) set for the whole team: in the team's ``params``, and
+    taken out of every robot's own, so every robot has the value (spec/sweep.md section 2).
+    The text returned is not validated: :func:`parse_scenario` says what is wrong with it."""
+    data, _ = _read_yaml(text, source)
+    if isinstance(data, dict):
+        robots = data.get("robots")
+        for robot in robots if isinstance(robots, list) else []:
+            own = robot.get("params") if isinstance(robot, dict) else None
+            if isinstance(own, dict):  # emptied first: it may be the team's, by an alias
+                for name in values:
+                    own.pop(name, None)
+        team = data.setdefault("params", {})
+        if isinstance(team, dict):
+            team.update(values)
+    return yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
+
+
 # --- problems, in document order -----------------------------------------------------------
 
 

@@ -9,6 +9,8 @@ import textwrap
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
+from model_check.standard import DEFAULT_SCENARIO, ROOT
+
 
 class HelpFormatter(argparse.HelpFormatter):
     """Fills each paragraph of a description or epilog on its own, and keeps a paragraph of
@@ -123,4 +125,15 @@ def add_bounds(
         type=positive,
         metavar="MIB",
         help=f"resident size bound (default: {memory})",
+    )
+
+
+def add_scenario(command: argparse.ArgumentParser) -> None:
+    """The one scenario a command runs, the standard default when none is given (simulate,
+    sweep)."""
+    command.add_argument(
+        "scenario",
+        nargs="?",
+        default=str(DEFAULT_SCENARIO),
+        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(ROOT)})",
     )

@@ -8,10 +8,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from model_check import commands, counterexample
-from model_check.cli.arguments import Parser, epilog, natural, positive
+from model_check.cli.arguments import Parser, add_scenario, epilog, natural, positive
 from model_check.commands import UsageError
 from model_check.counterexample import portable
-from model_check.standard import DEFAULT_SCENARIO, ROOT
+from model_check.figures import pyplot
+from model_check.motivation_plot import MotivationChart, draw
 from reference.errors import TooLarge
 from reference.formats import event_log
 from reference.formats.event_log import COMPLETABLE, dumps, end_line, header, tick_lines
@@ -37,27 +38,31 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
                 (2, "bad input (a scenario, a flag, an output path)"),
             ],
             "simulate spec/scenarios/two-robots-one-heavy.yaml --seed 7",
-            "simulate --quiet --out run.itf.json --log run.jsonl",
+            "simulate --quiet --out run.itf.json --log run.jsonl --plot run.png",
         ),
     )
-    sim.add_argument(
-        "scenario",
-        nargs="?",
-        default=str(DEFAULT_SCENARIO),
-        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(ROOT)})",
-    )
+    add_scenario(sim)
     sim.add_argument("--seed", type=natural, default=1, help="RNG seed >= 0 (default 1)")
     sim.add_argument("--ticks", type=positive, help="tick budget (default: the scenario's)")
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
     sim.add_argument("--log", help="write the run here as an event log (JSON Lines, .jsonl)")
+    sim.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw each robot's motivations over the run, with theta and the activations,"
+        " help requests, acceptances and impatience resets, to a PNG (needs matplotlib)",
+    )
     sim.add_argument("--quiet", action="store_true", help="print only the outcome")
 
 
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    commands.simulate_outputs(args.scenario, args.out, args.log)
+    commands.simulate_outputs(args.scenario, args.out, args.log, args.plot)
+    if args.plot is not None:
+        pyplot()  # no run without the figure it was asked for
     ticks = args.ticks or scenario.simulation.ticks
     final = initial(scenario)
+    chart = MotivationChart(scenario, final) if args.plot is not None else None
     taken = 0
     source = f"help-alliance simulate, seed {args.seed}"
     # Both files are opened before the run, so a target that cannot be written costs no run,
@@ -84,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
                     seen = observe(scenario, final, tick.choice, tick.state, tick.sent, True)
                     for line in tick_lines(scenario, tick.tick, seen):
                         log_out.write(line)
+                if chart is not None:
+                    chart.add(final, tick)
                 final, taken = tick.state, tick.tick
                 yield tick.choice, tick.state
 
@@ -116,6 +123,9 @@ def run(args: argparse.Namespace) -> int:
     left = [b.name for j, b in enumerate(scenario.boxes) if final.remaining[j]]
     if args.out is not None:
         print(f"trace: {args.out} ({taken + 1} states)")
+    if chart is not None:
+        draw(chart, args.plot, f"{scenario.name}, seed {args.seed}")
+        print(f"plot: {args.plot}")
     if not left:
         print(f"mission complete at tick {taken}")
         return 0
