@@ -167,3 +167,15 @@ def test_the_plot_is_a_png_and_needs_one_or_two_params(
     code, _, err = run(capsys, *args, "--param", "psi=3:4", "--param", "tau=8:9", "--plot", "x.png")
     assert code == 2
     assert "--plot x.png: expected one or two --param, found 3" in err
+
+
+def test_a_bound_makes_a_cell_unknown_and_the_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """spec/sweep.md section 3: a cell whose search hits a bound is `?` with its bound in the
+    lines below the map, and the sweep exits 2 when nothing is violated."""
+    args = ["sweep", str(HEAVY), "--param", "lambda=8:9", "--max-states", "10"]
+    code, out, _ = run(capsys, *args, "--property", "mission-completes", "--out", str(tmp_path))
+    assert code == 2
+    assert "\n  lambda  8  9\n          ?  ?\n" in out
+    assert "mission-completes unknown (max-states 10): no verdict short of the whole graph" in out

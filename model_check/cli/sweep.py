@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
 
 from model_check import commands, sweep
 from model_check.cli.arguments import Parser, add_bounds, add_scenario, epilog, positive
+from model_check.engine import rss_mib
 from model_check.figures import pyplot
 from reference.errors import ScenarioError
 from reference.io import read_input
@@ -55,7 +57,12 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help=f"judge these properties (default: {' '.join(sweep.DEFAULT_PROPERTIES)})",
     )
     swp.add_argument("--mutant", metavar="NAME", help="sweep a named variant of the rules")
-    add_bounds(swp, "distinct states to store, per cell")
+    add_bounds(
+        swp,
+        "distinct states to store, per cell",
+        "per cell, the size at start plus its share (1/N with --jobs N) of 80%%"
+        " of the memory available",
+    )
     swp.add_argument(
         "--jobs", type=positive, default=1, metavar="N", help="cells explored at once (default 1)"
     )
@@ -89,6 +96,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     commands.writable_folder(out, "--out")
     bounds = commands.bounds(args.max_states, None, args.max_seconds, args.max_memory)
+    if args.max_memory is None and bounds.max_memory_mib is not None:
+        # N cells at once share what the machine has: each process gets its share of the
+        # default's headroom above the size at start.
+        start = rss_mib()
+        share = start + (bounds.max_memory_mib - start) / args.jobs
+        bounds = dataclasses.replace(bounds, max_memory_mib=int(share))
     started = time.monotonic()
     result = sweep.sweep(
         args.scenario, text, scenario, axes, [p.name for p in props], bounds, args.jobs
