@@ -116,7 +116,8 @@ class Job:
 
     text: str  # the cell's scenario, as YAML
     source: str  # its name in messages
-    mutant: str
+    mutant: str  # the rules, which a scenario's text does not carry
+    variant: str
     properties: tuple[str, ...]
     bounds: Bounds
 
@@ -150,7 +151,7 @@ def explore(job: Job) -> Explored:
         # The line is the generated text's; the field and the reason are what matter.
         reason = re.sub(rf"^{re.escape(job.source)}:[0-9]+: ", "", str(e))
         return Explored(reason, (), 0, 0.0)
-    scenario = dataclasses.replace(scenario, mutant=job.mutant)
+    scenario = dataclasses.replace(scenario, mutant=job.mutant, variant=job.variant)
     props = [BY_NAME[p] for p in job.properties]
     findings = PythonEngine().run(scenario, props, job.bounds)
     outcomes = tuple(
@@ -222,7 +223,7 @@ def sweep(
     names = [cell_name(axes, p) for p in points]
     texts = [with_params(text, dict(zip((a.name for a in axes), p, strict=True))) for p in points]
     work = [
-        Job(t, f"{file} with {n}", scenario.mutant, tuple(properties), bounds)
+        Job(t, f"{file} with {n}", scenario.mutant, scenario.variant, tuple(properties), bounds)
         for t, n in zip(texts, names, strict=True)
     ]
     explored = map_cells(explore, work, jobs)
@@ -251,7 +252,9 @@ def write_counterexamples(result: Sweep, out: Path) -> list[Path]:
         scenario_file.write_text(header + cell.text, encoding="utf-8")
         written.append(scenario_file)
         scenario = dataclasses.replace(
-            parse_scenario(cell.text, str(scenario_file)), mutant=result.scenario.mutant
+            parse_scenario(cell.text, str(scenario_file)),
+            mutant=result.scenario.mutant,
+            variant=result.scenario.variant,
         )
         for prop, lasso in violated:
             path = trace_path(out, scenario, prop, cell.name)
