@@ -20,6 +20,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from model_check.bfs import export
+from model_check.bfs.times import MISSION
 from model_check.conformance.oracle import conform, conform_trace
 from model_check.counterexample import (
     confirm,
@@ -28,7 +29,15 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.engine import Bounds, Engine, Progress, Status, Verdict, default_memory_mib
+from model_check.engine import (
+    Bounds,
+    Engine,
+    Lasso,
+    Progress,
+    Status,
+    Verdict,
+    default_memory_mib,
+)
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport, Written
 from model_check.standard import SCENARIOS, checked
@@ -145,23 +154,30 @@ def load_scenarios(files: Sequence[str], mutant: str | None) -> list[tuple[str, 
 
 
 def prepare_out(
-    out: str, scenarios: Sequence[tuple[str, Scenario]], props: Sequence[Property]
+    out: str,
+    scenarios: Sequence[tuple[str, Scenario]],
+    props: Sequence[Property],
+    worst_case: bool = False,
 ) -> Path:
     """The counterexample folder, made once every file that could go in it has been looked
-    at: all of it now, not after an hour of exploring, and a refusal leaves no folder."""
+    at (with ``worst_case``, each scenario's worst-case run too): all of it now, not after
+    an hour of exploring, and a refusal leaves no folder."""
     if not out:  # Path("") would be the current folder
         raise UsageError("--out '': expected a folder name, found an empty one")
     folder = Path(out)
     there = next(p for p in (folder, *folder.absolute().parents) if p.is_dir())
     longest = os.pathconf(there, "PC_NAME_MAX")
+    files = [(p.name, f"a counterexample of {p.name}") for p in props]
+    if worst_case:
+        files.append((WORST_CASE, "the worst-case run"))
     for _, scenario in scenarios:
-        for p in props:
-            target = trace_path(folder, scenario, p.name)
+        for name, what in files:
+            target = trace_path(folder, scenario, name)
             found = in_the_way(target, longest)
             if found is not None:
                 raise UsageError(
-                    f"--out {folder}: expected a regular file or nothing at {target}, where a"
-                    f" counterexample of {p.name} would go, found {found}"
+                    f"--out {folder}: expected a regular file or nothing at {target}, where"
+                    f" {what} would go, found {found}"
                 )
     writable_folder(folder, "--out")
     return folder
@@ -216,6 +232,19 @@ def export_graph(
     return exported
 
 
+def worst_case_engine(engine: str) -> None:
+    """Refuse ``--worst-case`` before anything runs with an engine that computes no times."""
+    if engine != "python":
+        raise UsageError(
+            f"--worst-case: expected --engine python (the {engine} engine computes no times)"
+        )
+
+
+WORST_CASE = "worst-case"
+"""The trace of the run that takes the worst mission time is named as a counterexample of
+this (spec/checking.md section 8)."""
+
+
 def check_scenario(
     engine: Engine,
     file: str,
@@ -224,11 +253,29 @@ def check_scenario(
     bounds: Bounds,
     out: Path,
     progress: Progress | None = None,
+    worst_case: bool = False,
 ) -> CheckReport:
-    """Run ``engine`` on one scenario and write each violation's counterexample to ``out``."""
+    """Run ``engine`` on one scenario and write each violation's counterexample to ``out``;
+    with ``worst_case``, the run that takes the worst mission time too, where it has one."""
     findings = engine.run(scenario, props, bounds, progress)
     judged = tuple(_judge(file, scenario, v, out) for v in findings.verdicts)
-    return CheckReport(file, scenario, findings, judged)
+    report = CheckReport(file, scenario, findings, judged)
+    times = findings.times
+    if not worst_case or times.worst_run is None or times.mission is None:
+        return report
+    path = trace_path(out, scenario, WORST_CASE)
+    run = Lasso(times.worst_run, [])
+    attains = f"the worst-case mission time, {times.mission.worst} ticks (spec/checking.md 8)"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        states, steps = write_counterexample(
+            path, scenario, file, MISSION, run, {"worst-case": attains}
+        )
+    except OSError as e:
+        return dataclasses.replace(
+            report, worst_case_unwritten=f"{e.filename or path}: {e.strerror or e}"
+        )
+    return dataclasses.replace(report, worst_case=Written(path, states, steps, None))
 
 
 def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
@@ -246,6 +293,7 @@ def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
 def unwritten(reports: Sequence[CheckReport]) -> UsageError | None:
     """The error to end with when a counterexample could not be written (exit 2)."""
     missing = [j.unwritten for r in reports for j in r.judged if j.unwritten is not None]
+    missing += [r.worst_case_unwritten for r in reports if r.worst_case_unwritten is not None]
     if not missing:
         return None
     return UsageError(

@@ -99,9 +99,15 @@ def replay(scenario: Scenario, indices: list[int]) -> list[tuple[Choice, State]]
 
 
 def write_counterexample(
-    path: Path, scenario: Scenario, scenario_file: str, prop: str, lasso: Lasso
+    path: Path,
+    scenario: Scenario,
+    scenario_file: str,
+    prop: str,
+    lasso: Lasso,
+    meta: dict[str, object] | None = None,
 ) -> tuple[list[State], list[Choice]]:
-    """Write the counterexample to ``path``; return its states and choices."""
+    """Write the counterexample (or another run of interest, said in ``meta``, fields added
+    to the trace's ``#meta``) to ``path``; return its states and choices."""
     walked = replay(scenario, lasso.stem + lasso.cycle)
     loop_choice = None
     if lasso.cycle:
@@ -114,6 +120,7 @@ def write_counterexample(
             "mutant": scenario.mutant,
             "property": prop,
             "choice-indices": lasso.stem + lasso.cycle,
+            **(meta or {}),
         }
     )
     if loop_choice is not None:

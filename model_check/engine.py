@@ -163,6 +163,29 @@ class Stats:
 
 
 @dataclass(frozen=True)
+class Span:
+    """The longest and the shortest of a time over runs, in ticks (``worst`` None: no bound,
+    a run may go round a cycle any number of times first)."""
+
+    worst: int | None
+    best: int
+
+
+@dataclass(frozen=True)
+class Times:
+    """The exact worst and best cases over every run that mission-completes is about
+    (spec/checking.md section 8): the mission's time, and the time from a help request to
+    the joint push (None: no request on those runs is followed by one); ``worst_run``, the
+    choice indices of a run that takes the worst mission time; ``reason``, why there are
+    none, in one short phrase."""
+
+    mission: Span | None = None
+    request_to_joint_push: Span | None = None
+    worst_run: list[int] | None = None
+    reason: str | None = None
+
+
+@dataclass(frozen=True)
 class Findings:
     """What an engine found: a verdict per property asked, in the order asked."""
 
@@ -170,6 +193,7 @@ class Findings:
     verdicts: tuple[Verdict, ...]
     stats: Stats
     stopped: str | None  # the bound hit, "interrupted" or "decided"; None when exhaustive
+    times: Times = Times(reason="not computed by this engine")
 
     @property
     def complete(self) -> bool:

@@ -12,7 +12,7 @@ from model_check.conformance.explain import divergence_lines
 from model_check.conformance.oracle import Divergence
 from model_check.counterexample import print_path
 from model_check.culprits import breach, describe
-from model_check.engine import Reach, Stats, Status, Verdict
+from model_check.engine import Reach, Span, Stats, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
 from reference.model import MUTANTS, Choice
@@ -166,7 +166,38 @@ def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> li
         marks = " ".join(f"{mark(j.verdict):>2}" for j in report.judged)
         st = report.findings.stats
         lines.append(f"  {_title(report)[:46]:46} {marks} {st.states:>8} {round(st.seconds, 3):>8}")
-    return [*lines, *summary_lines(reports)]
+    return [*lines, *times_lines(reports), *summary_lines(reports)]
+
+
+def _span(span: Span) -> str:
+    return f"{'unbounded' if span.worst is None else span.worst} / {span.best}"
+
+
+def times_lines(reports: Sequence[CheckReport]) -> list[str]:
+    """Per scenario, the worst and best case of the mission's time and of a request's wait
+    for the joint push, over every run mission-completes is about, or why they are not
+    reported (spec/checking.md section 8); the worst-case run's file, when written."""
+    lines = [
+        "times in ticks, worst / best case over every run mission-completes is about"
+        " (spec/checking.md 8):",
+        f"  {'scenario':46} {'mission':>10}   request to joint push",
+    ]
+    for report in reports:
+        t = report.findings.times
+        if t.mission is None:
+            said = f"not reported: {t.reason}"
+        else:
+            wait = t.request_to_joint_push
+            said = f"{_span(t.mission):>10}   " + (
+                _span(wait) if wait is not None else "no request is followed by a joint push"
+            )
+        lines.append(f"  {_title(report)[:46]:46} {said}")
+        if report.worst_case is not None:
+            w = report.worst_case
+            lines.append(f"    worst case: {w.path} ({run_length(len(w.steps), None)})")
+        if report.worst_case_unwritten is not None:
+            lines.append(f"    worst case not written: {report.worst_case_unwritten}")
+    return lines
 
 
 def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
@@ -225,7 +256,25 @@ def check_json(reports: Sequence[CheckReport]) -> str:
             for scenario, names in where.items()
         ]
     verdicts = [_row(r, j) for r in reports for j in r.judged]
-    return json.dumps({"verdicts": verdicts, "summary": summary}, indent=1)
+    times = [_times(r) for r in reports]
+    return json.dumps({"verdicts": verdicts, "summary": summary, "times": times}, indent=1)
+
+
+def _times(report: CheckReport) -> dict[str, object]:
+    """A scenario's times (spec/checking.md sections 2.5 and 8)."""
+    t = report.findings.times
+
+    def span(s: Span | None) -> dict[str, int | None] | None:
+        return None if s is None else {"worst": s.worst, "best": s.best}
+
+    return {
+        "scenario": report.scenario.name,
+        "mutant": report.mutant,
+        "mission": span(t.mission),
+        "request_to_joint_push": span(t.request_to_joint_push),
+        "reason": t.reason,
+        "worst_case": None if report.worst_case is None else str(report.worst_case.path),
+    }
 
 
 def _row(report: CheckReport, j: Judged) -> dict[str, object]:

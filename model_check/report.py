@@ -52,6 +52,8 @@ class CheckReport:
     scenario: Scenario
     findings: Findings
     judged: tuple[Judged, ...]
+    worst_case: Written | None = None  # the run of the worst mission time, when asked for
+    worst_case_unwritten: str | None = None  # the file and the error, when writing it failed
 
     @property
     def mutant(self) -> str:

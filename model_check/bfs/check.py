@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from model_check.bfs.explore import Graph, Successor, explore
 from model_check.bfs.liveness import cyclic_nodes, find_lasso
+from model_check.bfs.times import MISSION, Recorder, guarantees
 from model_check.engine import (
     Bounds,
     Findings,
@@ -55,8 +56,17 @@ class PythonEngine:
             assert progress is not None
             progress(stats(graph), queue)
 
-        graph, verdicts = check(scenario, properties, bounds, watch if progress else None)
-        return Findings(self.name, tuple(verdicts), stats(graph), graph.stopped)
+        names = {p.name for p in properties}
+        recorder = Recorder(scenario) if MISSION in names else None
+        graph, verdicts = check(
+            scenario,
+            properties,
+            bounds,
+            watch if progress else None,
+            on_state=None if recorder is None else recorder.add,
+        )
+        times = guarantees(graph, recorder, verdicts)
+        return Findings(self.name, tuple(verdicts), stats(graph), graph.stopped, times)
 
 
 def stats(graph: Graph) -> Stats:
@@ -89,8 +99,10 @@ def check(
     props: Sequence[Property],
     bounds: Bounds = Bounds(),
     progress: Callable[[Graph, int], None] | None = None,
+    on_state: Callable[[State], None] | None = None,
 ) -> tuple[Graph, list[Verdict]]:
-    """Explore ``scenario`` once and judge every property in ``props``."""
+    """Explore ``scenario`` once and judge every property in ``props``; ``on_state`` sees
+    every expanded state, in id order."""
     active = [p for p in props if p.applies(scenario)]
     found: dict[str, Verdict] = {}
     safety = [p for p in active if p.kind in SAFETY]
@@ -167,6 +179,8 @@ def check(
                 path = path if path is not None else graph.path(u)
                 violated(p, path, f"state {len(path)} has no successor")
         terminal = is_terminal(state)
+        if on_state is not None:
+            on_state(state)
         for pred, holds in assumed.items():
             holds.append(pred(scenario, state))
         # Each predicate once per state, not per instance. A leads-to instance's subgraph is

@@ -38,13 +38,14 @@ def _edges(graph: Graph, label: array, u: int) -> Iterable[tuple[int, int]]:  # 
 
 def cyclic_nodes(graph: Graph, label: array) -> bytearray:  # type: ignore[type-arg]
     """1 for every node of the labelled subgraph that lies on a cycle of it."""
-    return _tarjan(graph, label)[0]
+    return components(graph, label)[0]
 
 
-def _tarjan(graph: Graph, label: array) -> tuple[bytearray, array, array]:  # type: ignore[type-arg]
-    """``cyclic_nodes``; the subgraph's nodes in the order their components were completed,
-    every component after all the components it reaches; and where each component ends in
-    that order."""
+def components(graph: Graph, label: array) -> tuple[bytearray, array, array]:  # type: ignore[type-arg]
+    """The strongly connected components of the labelled subgraph: ``cyclic_nodes``; the
+    subgraph's nodes in the order their components were completed, every component after
+    all the components it reaches (a reverse topological order); and where each component
+    ends in that order."""
     n = graph.states
     on_cycle = bytearray(n)
     order = array("i")
@@ -105,7 +106,7 @@ def find_lasso(
     """The shortest-stem run from a start that stays in the labelled subgraph forever, and
     whose cycle (or terminal state) is in ``ends`` (None: anywhere)."""
     n = graph.states
-    on_cycle, order, ends_at = _tarjan(graph, label)
+    on_cycle, order, ends_at = components(graph, label)
     core = bytearray(n)
     for u in range(n):
         if label[u] >= 0 and (on_cycle[u] or graph.terminal[u]) and (ends is None or ends[u]):

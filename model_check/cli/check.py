@@ -78,6 +78,13 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         metavar="DIR",
         help="folder for counterexamples, made when there is one to write (default: traces)",
     )
+    chk.add_argument(
+        "--worst-case",
+        action="store_true",
+        help="also write, for each scenario on which mission-completes holds, a run that takes"
+        " the worst-case mission time to --out as SCENARIO.worst-case.itf.json"
+        " (spec/checking.md section 8)",
+    )
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
     chk.add_argument(
         "--full",
@@ -114,7 +121,9 @@ def run(args: argparse.Namespace) -> int:
     scenarios = commands.load_scenarios(files, args.mutant)
     if args.graph is not None:
         commands.graph_file(args.graph, scenarios, args.engine)
-    out = commands.prepare_out(args.out, scenarios, props)
+    if args.worst_case:
+        commands.worst_case_engine(args.engine)
+    out = commands.prepare_out(args.out, scenarios, props, args.worst_case)
     engine = spin_cli.engine_for(args)
     bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
     watch = _progress if args.progress or sys.stderr.isatty() else None
@@ -126,7 +135,9 @@ def run(args: argparse.Namespace) -> int:
     reports = []
     for file, scenario in scenarios:
         # Files first: a standard output that fails (a full disk) loses no counterexample.
-        report = commands.check_scenario(engine, file, scenario, props, bounds, out, watch)
+        report = commands.check_scenario(
+            engine, file, scenario, props, bounds, out, watch, args.worst_case
+        )
         reports.append(report)
         if args.report:
             reports_beside(report)

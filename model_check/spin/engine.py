@@ -38,6 +38,7 @@ from model_check.engine import (
     Reach,
     Stats,
     Status,
+    Times,
     Verdict,
     limit,
     unknown,
@@ -213,7 +214,8 @@ class _Search:
         cut = [s for s in (graph.stopped, *self.stopped.values()) if s is not None]
         if self.storage == "bitstate":
             cut.append("bitstate")
-        return Findings("spin", tuple(verdicts), stats, cut[0] if cut else None)
+        spin_times = Times(reason="not computed by the spin engine")
+        return Findings("spin", tuple(verdicts), stats, cut[0] if cut else None, spin_times)
 
     def _safety_verifier(self) -> Path:
         return self.build.verifier([*safety_flags(self.storage), *self.memory])
