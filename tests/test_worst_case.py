@@ -6,10 +6,13 @@ import dataclasses
 import json
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
+from model_check import commands
 from model_check.bfs.check import PythonEngine
 from model_check.bfs.times import ASKING, OUTSIDE, SHARED, STALE, WALL, Recorder, guarantees
+from model_check.commands import UsageError
 from model_check.engine import Bounds, Findings, Span, Status, Times, Verdict
 from model_check.properties import BY_NAME, shared
 from model_check.strategies import scenarios
@@ -289,3 +292,13 @@ def test_the_default_output_says_the_times_and_writes_nothing(tmp_path: Path) ->
     spin = cli("check", heavy, "--engine", "spin", "--worst-case")
     assert spin.returncode == 2
     assert "--worst-case: expected --engine python" in spin.stderr
+
+
+def test_a_worst_case_file_in_the_way_is_refused_before_the_run(tmp_path: Path) -> None:
+    """spec/checking.md sections 5 and 8: with --worst-case, the worst-case trace's name is
+    looked at before the run, as a counterexample's is: a folder there is refused."""
+    sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
+    (tmp_path / "two-robots-one-heavy.worst-case.itf.json").mkdir()
+    commands.prepare_out(str(tmp_path), [("f", sc)], [MISSION])  # not asked: not looked at
+    with pytest.raises(UsageError, match="where the worst-case run would go, found a folder"):
+        commands.prepare_out(str(tmp_path), [("f", sc)], [MISSION], worst_case=True)

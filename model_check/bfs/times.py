@@ -22,13 +22,13 @@ from __future__ import annotations
 
 from array import array
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 from model_check.bfs.explore import Graph
 from model_check.bfs.liveness import components
 from model_check.engine import Span, Status, Times, Verdict
 from model_check.properties import sent, shared
-from reference.model import DONE, P_JOINT, REQUESTER_PHASES, State
+from reference.model import DONE, P_JOINT, REQUESTER_PHASES, Message, State
 from reference.scenario import Scenario
 
 MISSION = "mission-completes"
@@ -41,8 +41,9 @@ STALE = 3  # in a requester phase on push(box), which another robot got to the w
 OUTSIDE = -1  # none of these: not in a requester phase, and no joint push to the wall now
 
 
-def code(scenario: Scenario, s: State, k: int) -> int:
-    """Robot ``k``'s code in ``s``: what an episode of it needs to know of the state."""
+def code(scenario: Scenario, s: State, k: int, dones: Collection[Message]) -> int:
+    """Robot ``k``'s code in ``s``, whose tick sent ``dones``: what an episode of it needs
+    to know of the state."""
     r = s.robots[k]
     if s.alive[k] and r.phase in REQUESTER_PHASES:
         j = r.behaviour  # a requester phase runs a push slot, whose number is its box
@@ -51,7 +52,7 @@ def code(scenario: Scenario, s: State, k: int) -> int:
         return 4 * j + (SHARED if r.phase == P_JOINT and shared(scenario, s, j) else ASKING)
     # In the tick a box reaches the wall its pushers, and only they, know it done, and its
     # owner says so (spec/properties.md section 1, P_j): k and one partner pushed it there.
-    for msg in sent(s, DONE):
+    for msg in dones:
         j = msg.box
         if msg.sender == k and sum(x.done[j] for x in s.robots) == 2:
             return 4 * j + WALL
@@ -69,7 +70,8 @@ class Recorder:
 
     def add(self, state: State) -> None:
         self.goal.append(not any(state.remaining))
-        self.codes.extend(code(self.scenario, state, k) for k in range(self.scenario.n))
+        dones = sent(state, DONE)
+        self.codes.extend(code(self.scenario, state, k, dones) for k in range(self.scenario.n))
 
 
 def guarantees(graph: Graph, recorder: Recorder | None, verdicts: Sequence[Verdict]) -> Times:
