@@ -6,7 +6,8 @@ returns; bad input (an ``InputError``) is told here, in one place.
 Exit codes: ``simulate``: 0 the mission completed, 1 it did not within the tick budget;
 ``check``: 0 every property holds, 1 a property is violated, 2 a bound was hit; ``replay``:
 0 every step confirmed, 1 the trace leaves the model; ``report``: 0 the page is written;
-``conform``: 0 the log conforms, 1 it diverges, 2 a bound was hit. 2 is also bad input (a
+``conform``: 0 the log conforms, 1 it diverges, 2 a bound was hit; ``experiment``: 0 its
+files are written. 2 is also bad input (a
 scenario, a trace, a log, a flag, an output path): one line on stderr, no traceback.
 """
 
@@ -19,7 +20,16 @@ import signal
 import sys
 from typing import Protocol, TextIO
 
-from model_check.cli import bench, check, conform, promela, replay, report, simulate
+from model_check.cli import (
+    bench,
+    check,
+    conform,
+    experiment,
+    promela,
+    replay,
+    report,
+    simulate,
+)
 from model_check.cli.arguments import Parser
 from reference.errors import InputError
 
@@ -40,6 +50,7 @@ COMMANDS: dict[str, Command] = {
     "bench": bench,
     "promela": promela,
     "report": report,
+    "experiment": experiment,
 }
 """Each subcommand's module, in the order ``--help`` lists them."""
 

@@ -124,3 +124,30 @@ def add_bounds(
         metavar="MIB",
         help=f"resident size bound (default: {memory})",
     )
+
+
+def add_progress(command: argparse.ArgumentParser) -> None:
+    """``--progress``, shared by check and experiment: on by itself at a terminal."""
+    command.add_argument(
+        "--progress",
+        action="store_true",
+        help="report progress on stderr (on by itself when stderr is a terminal)",
+    )
+
+
+def add_executor(command: argparse.ArgumentParser, jobs: str) -> None:
+    """Where many independent jobs run (``model_check.batch``): ``--jobs N`` processes, or
+    ``--dask ADDRESS``; ``jobs`` says what a job is."""
+    command.add_argument(
+        "--jobs",
+        type=positive,
+        default=1,
+        metavar="N",
+        help=f"processes to run {jobs} in (default 1: this one)",
+    )
+    command.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help=f"run {jobs} on the Dask cluster whose scheduler is at ADDRESS (tcp://host:8786);"
+        " needs help-alliance[dask]",
+    )

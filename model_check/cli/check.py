@@ -7,7 +7,7 @@ import sys
 
 from model_check import commands, render
 from model_check.bfs.export import MAX_GRAPH_STATES
-from model_check.cli.arguments import Parser, add_bounds, epilog, positive
+from model_check.cli.arguments import Parser, add_bounds, add_progress, epilog, positive
 from model_check.cli.report import reports_beside
 from model_check.engine import Stats
 from model_check.properties import CATALOGUE
@@ -67,11 +67,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument(
         "--max-depth", type=positive, metavar="N", help="explore no deeper than N steps"
     )
-    chk.add_argument(
-        "--progress",
-        action="store_true",
-        help="report progress on stderr (on by itself when stderr is a terminal)",
-    )
+    add_progress(chk)
     chk.add_argument(
         "--out",
         default="traces",
