@@ -14,6 +14,7 @@ import asyncio
 import concurrent.futures
 import contextlib
 import importlib
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
@@ -56,12 +57,32 @@ def mapped(
 
 @contextlib.contextmanager
 def _executor(jobs: int, dask: str | None) -> Iterator[concurrent.futures.Executor]:
+    """The executor, shut down at the end. On an error or Ctrl-C the jobs not yet done are
+    cancelled: an executor's own exit would wait for every one of them."""
     if dask is None:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=jobs, initializer=_worker)
+        try:
             yield pool
+        finally:
+            pool.shutdown(cancel_futures=True)
         return
-    with dask_client(dask) as client, client.get_executor() as pool:
-        yield pool
+    with dask_client(dask) as client:
+        cluster = client.get_executor()
+        finished = False
+        try:
+            yield cluster
+            finished = True
+        finally:
+            cluster.shutdown(wait=finished)
+
+
+def _worker() -> None:
+    """A pool process leaves Ctrl-C to the process that started it, which cancels the rest,
+    and ends quietly on SIGTERM and SIGHUP: the handlers it was forked with are the command
+    line's, which would say "stopped" once per process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
 
 
 @contextlib.contextmanager
