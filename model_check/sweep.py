@@ -4,9 +4,9 @@
 Each cell of the grid is the scenario with the cell's values set for the whole team
 (:func:`reference.scenario_yaml.with_params`), validated as any scenario file is, and explored
 by the Python engine as ``check`` explores it. A cell the scenario's rules refuse is
-``invalid``, with the reason. Cells are independent jobs (:func:`map_cells`); their results
-come back in the grid's order whatever runs them, so the map and the files do not depend on
-``--jobs``.
+``invalid``, with the reason. Cells are independent jobs (``model_check.batch.mapped``);
+their results come back in the grid's order whatever runs them, so the map and the files do
+not depend on ``--jobs``.
 """
 
 from __future__ import annotations
@@ -15,13 +15,12 @@ import dataclasses
 import itertools
 import math
 import re
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
 from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
-from typing import TypeVar
 
+from model_check import batch
 from model_check.bfs.check import PythonEngine
 from model_check.commands import UsageError, unknown_name
 from model_check.counterexample import trace_path, write_counterexample
@@ -166,19 +165,6 @@ def explore(job: Job) -> Explored:
     return Explored("", outcomes, findings.stats.states, findings.stats.seconds)
 
 
-J = TypeVar("J")
-R = TypeVar("R")
-
-
-def map_cells(fn: Callable[[J], R], items: Sequence[J], jobs: int) -> list[R]:
-    """``fn`` of every item, in the items' order: in this process for one job, else on a
-    pool of ``jobs`` processes. The one place a sweep decides where its cells run."""
-    if jobs == 1:
-        return [fn(item) for item in items]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(fn, items))
-
-
 # --- the sweep -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Cell:
@@ -226,7 +212,7 @@ def sweep(
         Job(t, f"{file} with {n}", scenario.mutant, scenario.variant, tuple(properties), bounds)
         for t, n in zip(texts, names, strict=True)
     ]
-    explored = map_cells(explore, work, jobs)
+    explored = batch.mapped(explore, work, jobs)
     cells = tuple(
         Cell(p, n, t, e) for p, n, t, e in zip(points, names, texts, explored, strict=True)
     )
