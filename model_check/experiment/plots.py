@@ -62,8 +62,10 @@ def completion(path: Path, cells: Sequence[Cell], conditions: Sequence[str], tic
             color=COLOURS[k % len(COLOURS)],
             label=c,
         )
-    for edge in (0.5, 3.5, 6.5):  # between the groups: all | faults | heavy share | team
-        ax.axvline(edge, color="#cccccc", lw=1)
+    groups = [s.split("=")[0] for s in slices]  # all | faults | heavy share | team
+    for k in range(1, len(slices)):
+        if groups[k] != groups[k - 1]:
+            ax.axvline(k - 0.5, color="#cccccc", lw=1)
     ax.set_xticks(range(len(slices)))
     ax.set_xticklabels([f"{LABELS[s]}\nn={at[conditions[0], s].n}" for s in slices])
     ax.set_xlim(-0.5, len(slices) - 0.5)
@@ -97,7 +99,17 @@ def makespans(path: Path, runs: Sequence[Run], conditions: Sequence[str], ticks:
     t = np.arange(ticks + 1)
     for ax, name in zip(axes.flat, PANELS, strict=True):
         chosen = [r for r in runs if by_name[name].holds(r.mission)]
-        for k, c in enumerate(conditions):
+        if not chosen:  # a flat line at 0% would say every mission failed
+            ax.text(
+                0.5,
+                0.5,
+                "no missions",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
+                color="#7f7f7f",
+            )
+        for k, c in enumerate(conditions if chosen else ()):
             spans = np.array(
                 [
                     r.metrics.makespan
