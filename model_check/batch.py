@@ -31,6 +31,14 @@ class BatchUnavailable(InputError):
     """The executor asked for cannot be had: dask missing, a scheduler out of reach (exit 2)."""
 
 
+def refuse_both(jobs: int, dask: str | None) -> None:
+    """``--jobs`` and ``--dask`` name two places to run: a cluster's workers are its jobs."""
+    if dask is not None and jobs != 1:
+        raise BatchUnavailable(
+            f"--jobs {jobs}: expected no --jobs with --dask (the cluster's workers run the jobs)"
+        )
+
+
 def mapped(
     fn: Callable[[T], R],
     items: Sequence[T],

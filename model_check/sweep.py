@@ -202,6 +202,7 @@ def sweep(
     properties: Sequence[str],
     bounds: Bounds,
     jobs: int,
+    dask: str | None = None,
 ) -> Sweep:
     """Explore every cell of the grid of ``axes`` over the scenario ``text`` (read from
     ``file``, loaded as ``scenario``)."""
@@ -212,7 +213,7 @@ def sweep(
         Job(t, f"{file} with {n}", scenario.mutant, scenario.variant, tuple(properties), bounds)
         for t, n in zip(texts, names, strict=True)
     ]
-    explored = batch.mapped(explore, work, jobs)
+    explored = batch.mapped(explore, work, jobs, dask)
     cells = tuple(
         Cell(p, n, t, e) for p, n, t, e in zip(points, names, texts, explored, strict=True)
     )

@@ -120,16 +120,25 @@ def test_each_counterexample_replays_from_its_cell_scenario(tmp_path: Path) -> N
 def test_the_output_is_the_same_whatever_jobs(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """spec/sweep.md section 6: cells run on a process pool with --jobs; the map, the lines
-    and every file written are the same as in one process."""
+    """spec/sweep.md section 6: cells run on a process pool with --jobs, or on a Dask
+    cluster with --dask (here a local one); the map, the lines and every file written are the
+    same as in one process."""
+    distributed = pytest.importorskip("distributed")
     monkeypatch.chdir(tmp_path)
     outs = {}
-    for jobs in ("1", "2"):
-        args = ["sweep", str(HEAVY), "--param", "lambda=6:9", "--param", "psi=3:4"]
-        code, out, _ = run(capsys, *args, "--jobs", jobs, "--out", f"j{jobs}")
-        files = {p.name: p.read_bytes() for p in sorted(Path(f"j{jobs}").iterdir())}
-        outs[jobs] = (code, out.replace(f"j{jobs}", "DIR"), files)
-    assert outs["1"] == outs["2"]
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        for name, where in (
+            ("1", ("--jobs", "1")),
+            ("2", ("--jobs", "2")),
+            ("dask", ("--dask", cluster.scheduler_address)),
+        ):
+            args = ["sweep", str(HEAVY), "--param", "lambda=6:9", "--param", "psi=3:4"]
+            code, out, _ = run(capsys, *args, *where, "--out", f"j{name}")
+            files = {p.name: p.read_bytes() for p in sorted(Path(f"j{name}").iterdir())}
+            outs[name] = (code, out.replace(f"j{name}", "DIR"), files)
+    assert outs["1"] == outs["2"] == outs["dask"]
     assert outs["1"][0] == 1
     # lambda 6 and 7 fail at psi 3 and 4: each cell's scenario, and the traces of the two
     # default properties that fail (mission-completes, every-request-eventually-answered).

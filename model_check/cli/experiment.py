@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from model_check import commands
+from model_check import batch, commands
 from model_check.cli.arguments import (
     Parser,
     add_executor,
@@ -80,11 +80,7 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         return 0
     conditions = parse_conditions(args.conditions)
-    if args.dask is not None and args.jobs != 1:
-        raise UsageError(
-            f"--jobs {args.jobs}: expected no --jobs with --dask (the cluster's workers run"
-            " the missions)"
-        )
+    batch.refuse_both(args.jobs, args.dask)
     if not args.out:
         raise UsageError("--out '': expected a folder name, found an empty one")
     out = Path(args.out)

@@ -8,8 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from model_check import commands, sweep
-from model_check.cli.arguments import Parser, add_bounds, add_scenario, epilog, positive
+from model_check import batch, commands, sweep
+from model_check.cli.arguments import Parser, add_bounds, add_executor, add_scenario, epilog
 from model_check.engine import rss_mib
 from model_check.figures import pyplot
 from reference.errors import ScenarioError
@@ -61,11 +61,9 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         swp,
         "distinct states to store, per cell",
         "per cell, the size at start plus its share (1/N with --jobs N) of 80%%"
-        " of the memory available",
+        " of the memory available; with --dask, none",
     )
-    swp.add_argument(
-        "--jobs", type=positive, default=1, metavar="N", help="cells explored at once (default 1)"
-    )
+    add_executor(swp, "the cells")
     swp.add_argument(
         "--out",
         default="sweep",
@@ -95,8 +93,12 @@ def run(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     commands.writable_folder(out, "--out")
+    batch.refuse_both(args.jobs, args.dask)
     bounds = commands.bounds(args.max_states, None, args.max_seconds, args.max_memory)
-    if args.max_memory is None and bounds.max_memory_mib is not None:
+    if args.max_memory is None and args.dask is not None:
+        # This machine's memory says nothing of the cluster's workers, which have their own.
+        bounds = dataclasses.replace(bounds, max_memory_mib=None)
+    elif args.max_memory is None and bounds.max_memory_mib is not None:
         # N cells at once share what the machine has: each process gets its share of the
         # default's headroom above the size at start.
         start = rss_mib()
@@ -104,11 +106,12 @@ def run(args: argparse.Namespace) -> int:
         bounds = dataclasses.replace(bounds, max_memory_mib=int(share))
     started = time.monotonic()
     result = sweep.sweep(
-        args.scenario, text, scenario, axes, [p.name for p in props], bounds, args.jobs
+        args.scenario, text, scenario, axes, [p.name for p in props], bounds, args.jobs, args.dask
     )
+    where = f"--dask {args.dask}" if args.dask is not None else f"--jobs {args.jobs}"
     print(
         f"help-alliance sweep: {len(result.cells)} cells in {time.monotonic() - started:.1f} s"
-        f" with --jobs {args.jobs}",
+        f" with {where}",
         file=sys.stderr,
     )
     written = sweep.write_counterexamples(result, out)  # files first, as check
