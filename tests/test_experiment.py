@@ -239,10 +239,11 @@ def test_a_local_dask_cluster_writes_the_files_of_a_local_run(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     """Issue 15 section 6, spec/experiment.md 6: the same experiment on a local Dask cluster
-    writes the files of the run in this process."""
+    (a worker process of its own, so the jobs and their results go through pickling) writes
+    the files of the run in this process."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:
         code, _, err = cli(
             capsys,
