@@ -1,5 +1,5 @@
 """Many independent jobs, one function mapped over items on a ``concurrent.futures`` executor
-(issue 15 section 6; spec/experiment.md section 5).
+(issue 15 section 6; spec/experiment.md section 6).
 
 In this process (``jobs=1``), on a pool of ``jobs`` processes, or on a Dask cluster
 (``dask=ADDRESS``, the optional extra ``help-alliance[dask]``). The results come back in the

@@ -194,7 +194,7 @@ def _run(index: int, condition: str, makespan: int | None) -> Run:
 
 
 def test_paired_differences_are_per_mission() -> None:
-    """spec/experiment.md section 4: b is a slower by 2 ticks on every mission, and fails one
+    """spec/experiment.md section 4: b is slower by 2 ticks on every mission, and fails one
     a completes: a - b has makespan difference -2 exactly (over the missions both completed)
     and completion difference 1/10."""
     runs = []
@@ -296,6 +296,7 @@ def test_progress_says_runs_done_rate_and_time_left(
 
 
 def test_list_conditions_names_every_variant(capsys: pytest.CaptureFixture[str]) -> None:
+    """spec/experiment.md section 2: --list-conditions, with a header, every variant."""
     code, out, _ = cli(capsys, "experiment", "--list-conditions")
     assert code == 0
     lines = out.splitlines()
@@ -329,6 +330,7 @@ def test_bad_input_is_one_line_and_exit_2(
 def test_an_out_that_is_a_file_is_refused_before_the_run(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
+    """spec/experiment.md 5.2: --out is tried before the run; a file there is one line."""
     (tmp_path / "f").write_text("")
     code, _, err = cli(capsys, *SMALL, "--out", str(tmp_path / "f"))
     assert code == 2

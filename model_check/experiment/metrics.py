@@ -1,4 +1,4 @@
-"""What one run shows (spec/experiment.md section 2): read from the simulator's ticks, the
+"""What one run shows (spec/experiment.md section 3): read from the simulator's ticks, the
 states, the messages sent and the factors of equation (1) the model reports. Nothing here
 decides what a robot does; each metric counts what the model's run did.
 """
@@ -32,7 +32,7 @@ from reference.simulate import Tick, run
 
 
 class Metrics(NamedTuple):
-    """One run's metrics, each defined in spec/experiment.md section 2. ``None``: the run has
+    """One run's metrics, each defined in spec/experiment.md section 3. ``None``: the run has
     no such value (no makespan for a mission not completed, no latency without a request)."""
 
     completed: bool
@@ -119,7 +119,7 @@ def _new_requests(before: State, tick: Tick) -> int:
 
 @dataclasses.dataclass
 class _FirstRequest:
-    """The run's first help request and what became of it (spec/experiment.md 2.3)."""
+    """The run's first help request and what became of it (spec/experiment.md 3.3)."""
 
     robot: int = -1
     box: int = -1
@@ -157,7 +157,7 @@ class _FirstRequest:
 
 def _disturbed(scenario: Scenario, before: State, after: State, moved: Sequence[bool]) -> int:
     """Boxes that did not move in the tick though two or more robots pushed them, the two
-    strongest strong enough together (spec/experiment.md 2.6)."""
+    strongest strong enough together (spec/experiment.md 3.6)."""
     pushers: list[list[int]] = [[] for _ in scenario.boxes]
     for i, (old, new) in enumerate(zip(before.robots, after.robots, strict=True)):
         if not after.alive[i] or new.behaviour == IDLE:

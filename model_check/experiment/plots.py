@@ -1,4 +1,4 @@
-"""The experiment's figures (issue 15 section 4; spec/experiment.md section 4), drawn through
+"""The experiment's figures (issue 15 section 4; spec/experiment.md section 5.2), drawn through
 ``model_check.figures.pyplot``: completion by condition and slice with intervals, and the
 distribution of makespans as the share of missions complete by each tick."""
 

@@ -1,4 +1,4 @@
-"""Mission ``i`` under every condition, as rows of ``runs.csv`` (spec/experiment.md 1, 2, 4).
+"""Mission ``i`` under every condition, as rows of ``runs.csv`` (spec/experiment.md 1, 3, 5.2).
 
 :func:`run_mission` is the one job of the experiment: a module-level function of the seed, the
 conditions and the mission's index, so any executor can run it (``model_check.batch``) and

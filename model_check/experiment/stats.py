@@ -1,4 +1,4 @@
-"""The experiment's statistics, numpy only (spec/experiment.md section 3): Wilson intervals for
+"""The experiment's statistics, numpy only (spec/experiment.md section 4): Wilson intervals for
 rates, percentile-bootstrap intervals for medians, 90th percentiles and paired differences.
 
 Every bootstrap resamples missions, with indices drawn from a generator of its own

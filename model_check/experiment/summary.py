@@ -1,5 +1,5 @@
 """The statistics of an experiment per condition and slice: ``summary.csv`` and the table
-(spec/experiment.md sections 3 and 4)."""
+(spec/experiment.md sections 4 and 5)."""
 
 from __future__ import annotations
 
