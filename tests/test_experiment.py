@@ -74,6 +74,35 @@ def test_the_missions_span_every_slice() -> None:
 
 
 # --- section 3: metrics ----------------------------------------------------------------------
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32), st.integers(0, 10_000))
+def test_the_metrics_of_any_mission_agree_with_each_other(seed: int, i: int) -> None:
+    """spec/experiment.md section 3, on random missions under the model: a run completes iff
+    every box has its tick, the last of which is the makespan; counts stay within what the
+    ticks allow; a latency exists only after the request it measures from."""
+    scenario, sim_seed = mission(seed, i)
+    x = measure(scenario, sim_seed)
+    assert x.completed == (x.makespan is not None) == (None not in x.box_ticks)
+    if x.completed:
+        assert x.makespan == x.ticks == max(t for t in x.box_ticks if t is not None)
+    else:
+        assert x.ticks <= TICKS
+    assert all(t is None or 1 <= t <= x.ticks for t in x.box_ticks)
+    assert x.idle <= scenario.n * x.ticks
+    assert x.disturbed <= scenario.m * x.ticks
+    assert x.give_ups <= scenario.n * x.ticks
+    if x.accept_to_joint is not None:
+        assert x.request_to_accept is not None
+        assert x.accept_to_joint >= 1
+    if x.request_to_accept is not None:
+        assert x.request_to_accept >= 1
+        assert x.help_requests >= 1
+    assert x.messages[MESSAGE_KINDS.index("request")] >= x.help_requests
+    if x.fault_tick is not None:
+        assert scenario.faults
+        assert 1 <= x.fault_tick <= 20
+
+
 def test_metrics_of_a_help_run_read_the_simulated_run() -> None:
     """spec/experiment.md 3.1 to 3.4 on two-robots-one-heavy, seed 1 (simulate's timeline
     shows it): r0 asks at tick 4, r1 accepts at tick 7; the makespan is simulate's last tick
