@@ -13,14 +13,16 @@ import contextlib
 import dataclasses
 import difflib
 import errno
+import functools
 import os
+import random
 import stat
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from model_check.bfs import export
-from model_check.conformance.oracle import conform, conform_trace
+from model_check.conformance.oracle import Reading, conform, conform_trace
 from model_check.counterexample import (
     confirm,
     load_trace,
@@ -31,6 +33,7 @@ from model_check.counterexample import (
 from model_check.engine import Bounds, Engine, Progress, Status, Verdict, default_memory_mib
 from model_check.properties import BY_NAME, CATALOGUE, Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport, Written
+from model_check.simulation import SimulationEngine
 from model_check.standard import SCENARIOS, checked
 from reference.errors import InputError
 from reference.formats.event_log import open_log
@@ -197,6 +200,29 @@ def in_the_way(target: Path, longest: int) -> str | None:
     return "a folder" if target.is_dir() else "a pipe, a device or a socket"
 
 
+def simulation(
+    runs: int | None, depth: int | None, seed: int | None, others: dict[str, object]
+) -> SimulationEngine | None:
+    """The engine of ``check --simulate`` (None without it), its seed drawn at random when
+    none is given, as TLC and Quint do (it is printed); ``others`` are the flags given that
+    a random simulation has no use for, refused rather than ignored."""
+    if runs is None:
+        given = [flag for flag in ("--depth", "--seed") if others.get(flag) is not None]
+        if given:
+            raise UsageError(f"{given[0]}: expected it with --simulate N, which it shapes")
+        return None
+    given = [flag for flag, value in others.items() if value not in (None, False)]
+    given = [flag for flag in given if flag not in ("--depth", "--seed")]
+    if given:
+        raise UsageError(
+            f"--simulate {runs} with {given[0]}: expected one or the other (a random"
+            " simulation is bounded by --depth, --simulate and --max-seconds)"
+        )
+    if seed is None:
+        seed = random.SystemRandom().randrange(2**31)
+    return SimulationEngine(runs, depth, seed)
+
+
 def graph_file(path: str, scenarios: Sequence[tuple[str, Scenario]], engine: str) -> None:
     """Refuse ``--graph`` before anything runs: it exports the Python explorer's graph of
     one scenario, to a file that can be written."""
@@ -254,17 +280,35 @@ def unwritten(reports: Sequence[CheckReport]) -> UsageError | None:
 
 
 # --- conform and replay ----------------------------------------------------------------------
-def conform_file(scenario_file: str, log: str, bounds: Bounds) -> ConformReport:
+def conform_file(
+    scenario_file: str,
+    log: str,
+    bounds: Bounds,
+    progress: Callable[[int | None, Reading], None] | None = None,
+) -> ConformReport:
     """Judge an event log, or an ITF trace, of a run: told by its content (issue 16 section
-    4), or where that cannot be looked at (a pipe), by a name ending in ``.itf.json``."""
+    4), or where that cannot be looked at (a pipe), by a name ending in ``.itf.json``.
+    ``progress`` is told the log's event lines (when it is a file), and how far the oracle is."""
     scenario = load_scenario(scenario_file)
     kind = file_kind(log)
     if kind == ITF or (kind is None and log.endswith(".itf.json")):
         verdict = conform_trace(scenario, log)
     else:
+        watch = None
+        if progress is not None:
+            watch = functools.partial(progress, _event_lines(log))
         with open_log(log, scenario) as reader:  # judged as it is read, within the bounds
-            verdict = conform(scenario, reader, bounds)
+            verdict = conform(scenario, reader, bounds, watch)
     return ConformReport(log, scenario.name, verdict)
+
+
+def _event_lines(log: str) -> int | None:
+    """The event lines of a log file, its header and end line left out (None for a pipe)."""
+    if not Path(log).is_file():
+        return None
+    with open(log, "rb") as f:
+        lines = sum(chunk.count(b"\n") for chunk in iter(lambda: f.read(1 << 20), b""))
+    return max(lines - 2, 0)
 
 
 def replay_file(trace: str, scenario_file: str | None) -> ReplayReport:

@@ -33,6 +33,9 @@ class Status(StrEnum):
     NO_WITNESS = "no witness"
     """A witness property on an exhaustive graph that has none: the scenario never shows the
     behaviour, which is not a violation (spec/decisions.md D33)."""
+    NO_VIOLATION = "no violation"
+    """Random runs (``check --simulate``) broke nothing: a finding about those runs, never a
+    ``holds`` (spec/checking.md section 8)."""
 
 
 @dataclass(frozen=True)
@@ -163,6 +166,19 @@ class Stats:
 
 
 @dataclass(frozen=True)
+class Runs:
+    """A simulation as asked (``asked`` runs of at most ``depth`` ticks from seed ``seed``)
+    and as done: the runs taken, and how many of them were whole (closed a lasso, ended)."""
+
+    asked: int
+    depth: int
+    seed: int
+    done: int = 0
+    lassos: int = 0
+    ended: int = 0
+
+
+@dataclass(frozen=True)
 class Findings:
     """What an engine found: a verdict per property asked, in the order asked."""
 
@@ -170,14 +186,31 @@ class Findings:
     verdicts: tuple[Verdict, ...]
     stats: Stats
     stopped: str | None  # the bound hit, "interrupted" or "decided"; None when exhaustive
+    runs: Runs | None = None  # a random simulation's, instead of an exploration
 
     @property
     def complete(self) -> bool:
         return self.stopped is None
 
 
-Progress = Callable[[Stats, int], None]
-"""Called now and then while a search runs: the statistics so far and the states queued."""
+@dataclass(frozen=True)
+class Snapshot:
+    """A search as it runs, for its progress line: the statistics so far, the states queued
+    and expanded, the states found per BFS depth (the last level still growing), and for a
+    random simulation the runs done of those asked."""
+
+    stats: Stats
+    queue: int = 0
+    expanded: int | None = None
+    levels: tuple[int, ...] = ()
+    runs: tuple[int, int] | None = None
+
+
+Progress = Callable[[Snapshot], None]
+"""Called every PROGRESS_SECONDS while a search runs (spec/checking.md section 1)."""
+
+PROGRESS_SECONDS = 2.0
+"""How often a long run reports its progress: often enough to watch, seldom enough to read."""
 
 
 class Engine(Protocol):

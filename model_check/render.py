@@ -4,18 +4,22 @@ JSON. Nothing here decides; an HTML rendering of the same records can sit beside
 
 from __future__ import annotations
 
+import itertools
 import json
+import shutil
+import textwrap
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from model_check.conformance.explain import divergence_lines
-from model_check.conformance.oracle import Divergence
+from model_check.conformance.oracle import Divergence, Reading
 from model_check.counterexample import print_path
 from model_check.culprits import breach, describe
-from model_check.engine import Reach, Stats, Status, Verdict
+from model_check.engine import Bounds, Reach, Snapshot, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
 from reference.model import MUTANTS, Choice
+from reference.scenario import Scenario
 
 
 # --- check ---------------------------------------------------------------------------------
@@ -34,22 +38,107 @@ def mutants() -> list[str]:
 
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:
-    return [
-        f"the standard set: {files} scenarios; left out (millions of states, name",
-        f"them to check them under bounds): {', '.join(left_out) or 'none'}",
-    ]
-
-
-def progress(stats: Stats, queue: int) -> str:
-    rate = stats.states / stats.seconds if stats.seconds else 0.0
-    return (
-        f"  ... {stats.states} distinct states, {queue} queued, depth {stats.depth}, "
-        f"{rate:.0f} states/s, {stats.peak_rss_mib:.0f} MiB"
+    """The note on the standard set, filled to the terminal's width (at most 100 columns),
+    never inside a scenario's name."""
+    note = (
+        f"the standard set: {files} scenarios; left out (millions of states, name them to"
+        f" check them under bounds): {', '.join(left_out) or 'none'}"
     )
+    return _fill(note)
+
+
+def _fill(text: str) -> list[str]:
+    width = min(shutil.get_terminal_size((WIDTH, 24)).columns, WIDTH)
+    return textwrap.wrap(text, width, break_on_hyphens=False, break_long_words=False)
+
+
+WIDTH = 100
+"""The widest a note is filled to, whatever the terminal."""
+
+
+def progress(title: str, snap: Snapshot, bounds: Bounds) -> str:
+    """A progress line (spec/checking.md section 1): what runs, each measure against its
+    bound, and the time left where it can be told: from a bound, or from the last BFS levels
+    once they shrink (their growth is shown either way)."""
+    st = snap.stats
+    used = [
+        _of(f"{st.seconds:.0f} s", st.seconds, "max-seconds", bounds.max_seconds),
+        _of(f"{st.states:,} states", st.states, "max-states", bounds.max_states),
+    ]
+    rate = st.states / st.seconds if st.seconds else 0.0
+    said = f"{title}: {used[0]}"
+    if snap.runs is not None:
+        said += f", run {snap.runs[0] + 1} of {snap.runs[1]}"
+    said += f", {used[1]} ({rate:,.0f}/s"
+    if snap.runs is None and snap.expanded is not None:
+        said += f", {snap.queue:,} queued"
+    said += f", depth {st.depth}"
+    said += f" of max-depth {bounds.max_depth})" if bounds.max_depth else ")"
+    said += ", " + _of(
+        f"{st.peak_rss_mib:.0f} MiB", st.peak_rss_mib, "max-memory", bounds.max_memory_mib
+    )
+    return said + _left(snap, bounds, rate)
+
+
+def conform_progress(title: str, r: Reading, total: int | None, bounds: Bounds) -> str:
+    """conform's progress line: the log's lines judged against its total, the search's
+    size, each measure against its bound, and the time left if the rest reads as fast."""
+    of = "" if total is None else f" of {total:,} ({100 * r.lines / max(total, 1):.0f}%)"
+    rate = r.steps / r.seconds if r.seconds else 0.0
+    seconds = _of(f"{r.seconds:.0f} s", r.seconds, "max-seconds", bounds.max_seconds)
+    steps = _of(f"{r.steps:,} model steps", r.steps, "max-states", bounds.max_states)
+    memory = _of(f"{r.rss_mib:.0f} MiB", r.rss_mib, "max-memory", bounds.max_memory_mib)
+    said = (
+        f"{title}: {seconds}, line {r.lines:,}{of}, tick {r.tick}, frontier {r.frontier:,}"
+        f" states, {steps} ({rate:,.0f}/s), {memory}"
+    )
+    if total and r.lines:
+        left = r.seconds * max(total - r.lines, 0) / r.lines
+        said += f"; about {left:,.0f} s left if the rest reads as fast"
+    return said
+
+
+def _of(value: str, x: float, bound: str, limit: float | None) -> str:
+    """``12 s of max-seconds 60 (20%)``: a measure and how much of its bound it uses."""
+    return value if not limit else f"{value} of {bound} {limit:,g} ({100 * x / limit:.0f}%)"
+
+
+def _left(snap: Snapshot, bounds: Bounds, rate: float) -> str:
+    """The estimate of the time left, where one can be had."""
+    st = snap.stats
+    left: list[tuple[float, str]] = []
+    if bounds.max_seconds:
+        left.append((bounds.max_seconds - st.seconds, "max-seconds"))
+    if bounds.max_states and rate:
+        left.append(((bounds.max_states - st.states) / rate, "max-states"))
+    if snap.runs is not None and snap.runs[0]:
+        done, asked = snap.runs
+        left.append((st.seconds * (asked - done) / done, "the runs at this pace"))
+    growth = ""
+    done_levels = snap.levels[:-1]  # the deepest level is still being found
+    ratios = [b / a for a, b in itertools.pairwise(done_levels) if a][-3:]
+    if ratios:
+        growth = "; last levels " + " ".join(f"x{r:.2f}" for r in ratios)
+        expanded = snap.expanded or 0
+        if ratios[-1] < 1 and expanded and st.seconds:
+            r = ratios[-1]  # the levels to come, shrinking as the last did: a geometric sum
+            total = st.states - snap.levels[-1] + done_levels[-1] * r / (1 - r)
+            left.append(
+                ((total - expanded) * st.seconds / expanded, "if the levels keep shrinking")
+            )
+    if not left:
+        return growth + ("" if not growth else ": no estimate while they grow")
+    seconds, why = min(left)
+    return f"{growth}; about {max(seconds, 0):,.0f} s left ({why})"
+
+
+def title(scenario: Scenario) -> str:
+    """A scenario as the table and the progress lines name it: with its mutant."""
+    return f"{scenario.name}{' [' + scenario.mutant + ']' if scenario.mutant else ''}"
 
 
 def _title(report: CheckReport) -> str:
-    return f"{report.scenario.name}{' [' + report.mutant + ']' if report.mutant else ''}"
+    return title(report.scenario)
 
 
 MARKS = {
@@ -58,6 +147,7 @@ MARKS = {
     Status.UNKNOWN: "?",
     Status.NOT_APPLICABLE: "-",
     Status.NO_WITNESS: "o",
+    Status.NO_VIOLATION: ".",
 }
 VACUOUS_MARK = "~"
 WORDS = {
@@ -65,6 +155,7 @@ WORDS = {
     Status.VIOLATED: "VIOLATED",
     Status.UNKNOWN: "unknown",
     Status.NO_WITNESS: "no witness",
+    Status.NO_VIOLATION: "no violation",
 }
 
 
@@ -105,19 +196,21 @@ def run_length(steps: int, loop: int | None) -> str:
     return f"{steps + 1} steps, the last back to state {loop}"
 
 
-def check_text(report: CheckReport, quiet: bool, full: bool = False) -> list[str]:
-    """A scenario's statistics, then a line per property, with its counterexample's file and
-    (unless ``quiet``) its timeline: what changed tick by tick, a prefix shared with a
-    counterexample printed above said once; ``full``: every tick whole (spec/checking.md 5)."""
-    st, findings = report.findings.stats, report.findings
-    how = "exhaustive" if findings.complete else f"stopped: {findings.stopped}"
-    lines = [
-        f"{_title(report)}: {st.states} states, {st.transitions} transitions, "
-        f"{st.seconds:.1f} s, {how}, hash-collision odds {st.collision_odds:.0e}"
-    ]
+def check_text(
+    report: CheckReport, quiet: bool, full: bool = False, verbose: bool = False
+) -> list[str]:
+    """A scenario's statistics, then a line per verdict other than a plain holds (a vacuous
+    one included; ``verbose``: every property), with its counterexample's file and (unless
+    ``quiet``) its timeline: what changed tick by tick, a prefix shared with a counterexample
+    printed above said once; ``full``: every tick whole (spec/checking.md 5)."""
+    lines = [_heading(report)]
     printed: list[tuple[str, list[Choice]]] = []
+    quiet_holds = 0
     for j in report.judged:
         v = j.verdict
+        if v.status == Status.HOLDS and v.vacuous is None and not verbose:
+            quiet_holds += 1
+            continue
         said = verdict_line(v)
         if j.written is not None:
             w = j.written
@@ -148,25 +241,53 @@ def check_text(report: CheckReport, quiet: bool, full: bool = False) -> list[str
                 printed.append((v.prop.name, w.steps))
         if j.unwritten is not None:
             lines.append(f"    counterexample not written: {j.unwritten}")
+    if quiet_holds:
+        lines.append(f"  and {quiet_holds} more hold (--verbose lists them)")
     return lines
 
 
+def _heading(report: CheckReport) -> str:
+    """What the search did: the states and transitions explored, or the random runs."""
+    st, findings, runs = report.findings.stats, report.findings, report.findings.runs
+    how = "exhaustive" if findings.complete else f"stopped: {findings.stopped}"
+    if runs is None:
+        return (
+            f"{_title(report)}: {st.states} states, {st.transitions} transitions, "
+            f"{st.seconds:.1f} s, {how}, hash-collision odds {st.collision_odds:.0e}"
+        )
+    stopped = "" if findings.stopped in (None, "decided") else f", stopped: {findings.stopped}"
+    return (
+        f"{_title(report)}: {runs.done} random runs of at most {runs.depth} ticks, seed"
+        f" {runs.seed} (run r is simulate --seed {runs.seed}+r-1 --ticks {runs.depth}):"
+        f" {st.states} states, {st.transitions} steps, {st.seconds:.1f} s; {runs.lassos}"
+        f" closed a lasso, {runs.ended} ended{stopped}"
+    )
+
+
 def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> list[str]:
-    """The verdict table: one line per scenario, one column per property; then the summary."""
-    lines = [
-        "",
-        f"verdicts (+ holds, {VACUOUS_MARK} holds vacuously, X violated, ? unknown,"
-        " - not applicable, o no witness):",
-    ]
-    for n, p in enumerate(props, 1):
-        lines.append(f"  {n:>2} {p.name}")
-    head = " ".join(f"{n:>2}" for n in range(1, len(props) + 1))
-    lines.append(f"  {'scenario':46} {head}   states  seconds")
+    """The verdict matrix: one line per scenario, one column per property, each column under
+    its property's name (a staircase of names); then the summary."""
+    legend = ", ".join(f"{MARKS[s]} {LEGEND[s]}" for s in Status)
+    lines = ["", *_fill(f"verdicts ({legend}; {VACUOUS_MARK} holds vacuously):")]
+    width = max(len("scenario"), *(len(_title(r)) for r in reports))
+    left = " " * (width + 3)
+    lines += [left + "| " * n + p.name for n, p in enumerate(props)]
+    lines.append(f"  {'scenario':{width}} " + "| " * len(props) + f"{'states':>8} {'seconds':>8}")
     for report in reports:
-        marks = " ".join(f"{mark(j.verdict):>2}" for j in report.judged)
+        marks = " ".join(mark(j.verdict) for j in report.judged)
         st = report.findings.stats
-        lines.append(f"  {_title(report)[:46]:46} {marks} {st.states:>8} {round(st.seconds, 3):>8}")
+        lines.append(f"  {_title(report):{width}} {marks} {st.states:>8} {round(st.seconds, 3):>8}")
     return [*lines, *summary_lines(reports)]
+
+
+LEGEND = {
+    Status.HOLDS: "holds",
+    Status.VIOLATED: "violated",
+    Status.UNKNOWN: "unknown",
+    Status.NOT_APPLICABLE: "not applicable",
+    Status.NO_WITNESS: "no witness",
+    Status.NO_VIOLATION: "no violation in the random runs",
+}
 
 
 def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
@@ -176,13 +297,17 @@ def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
     lines = [
         f"summary: {counts['holds']} holds ({counts['vacuous']} vacuous), {counts['violated']}"
         f" VIOLATED, {counts['unknown']} unknown, {counts['n/a']} n/a"
-        + (f", {counts[Status.NO_WITNESS]} no witness" if counts[Status.NO_WITNESS] else "")
+        + "".join(f", {counts[s]} {s}" for s in OPTIONAL_COUNTS if counts[s])
     ]
     for head, why in (("n/a", _reasons), ("vacuous", _nevers)):
         for reason, where in why(reports).items():
             said = "; ".join(f"{scenario}: {', '.join(names)}" for scenario, names in where.items())
             lines.append(f"  {head}, {reason}: {said}")
     return lines
+
+
+OPTIONAL_COUNTS = (Status.NO_WITNESS, Status.NO_VIOLATION)
+"""Counts the summary line names only when some verdict has them."""
 
 
 def _counts(reports: Sequence[CheckReport]) -> dict[str, int]:
@@ -214,9 +339,15 @@ def _nevers(reports: Sequence[CheckReport]) -> Where:
     return _grouped(reports, lambda v: v.vacuous)
 
 
-def check_json(reports: Sequence[CheckReport]) -> str:
-    """Every verdict of every scenario, one object each, and the summary's counts and
-    reasons (spec/checking.md section 2.4)."""
+CHECK_FORMAT = "help-alliance check"
+CHECK_VERSION = 1
+"""``check --json``'s format and its version (spec/check-output.schema.json): a version is
+raised by a change a reader of the old one would misread."""
+
+
+def check_json(reports: Sequence[CheckReport], bounds: Bounds) -> str:
+    """The run's fields once, each scenario's search, every verdict of every scenario, and
+    the summary's counts and reasons (spec/checking.md section 2.5)."""
     summary: dict[str, object] = dict(_counts(reports))
     for key, why in (("n/a_reasons", _reasons), ("vacuous_reasons", _nevers)):
         summary[key] = [
@@ -224,15 +355,57 @@ def check_json(reports: Sequence[CheckReport]) -> str:
             for reason, where in why(reports).items()
             for scenario, names in where.items()
         ]
-    verdicts = [_row(r, j) for r in reports for j in r.judged]
-    return json.dumps({"verdicts": verdicts, "summary": summary}, indent=1)
+    runs = next((r.findings.runs for r in reports if r.findings.runs is not None), None)
+    doc = {
+        "format": CHECK_FORMAT,
+        "version": CHECK_VERSION,
+        "engine": reports[0].findings.engine if reports else None,
+        "bounds": {
+            "max_states": bounds.max_states,
+            "max_depth": bounds.max_depth,
+            "max_seconds": bounds.max_seconds,
+            "max_memory_mib": bounds.max_memory_mib,
+        },
+        "simulation": None if runs is None else {"runs": runs.asked, "seed": runs.seed},
+        "scenarios": [_search(r) for r in reports],
+        "verdicts": [_row(r, j) for r in reports for j in r.judged],
+        "summary": summary,
+    }
+    return json.dumps(doc, indent=1)
+
+
+def _search(report: CheckReport) -> dict[str, object]:
+    """A scenario's search, said once for all its verdicts."""
+    findings, st, runs = report.findings, report.findings.stats, report.findings.runs
+    return {
+        "scenario": report.scenario.name,
+        "file": report.file,
+        "mutant": report.mutant or None,
+        "states": st.states,
+        "transitions": st.transitions,
+        "depth": st.depth,
+        "seconds": round(st.seconds, 3),
+        "peak_rss_mib": round(st.peak_rss_mib, 1),
+        "exhaustive": findings.complete,
+        "stopped": findings.stopped,
+        "collision_odds": st.collision_odds,
+        "runs": None
+        if runs is None
+        else {
+            "asked": runs.asked,
+            "done": runs.done,
+            "depth": runs.depth,
+            "seed": runs.seed,
+            "lassos": runs.lassos,
+            "ended": runs.ended,
+        },
+    }
 
 
 def _row(report: CheckReport, j: Judged) -> dict[str, object]:
-    v, findings = j.verdict, report.findings
-    row: dict[str, object] = {
+    v, w = j.verdict, j.written
+    return {
         "scenario": report.scenario.name,
-        "mutant": report.mutant,
         "property": v.prop.name,
         "kind": v.prop.kind,
         "verdict": v.status,
@@ -243,19 +416,11 @@ def _row(report: CheckReport, j: Judged) -> dict[str, object]:
         "limit": None if v.reach is None else v.reach.limit,
         "complete_depth": None if v.reach is None else v.reach.complete_depth,
         "frontier_depth": None if v.reach is None else v.reach.frontier_depth,
-        "states": findings.stats.states,
-        "transitions": findings.stats.transitions,
-        "seconds": round(findings.stats.seconds, 3),
-        "exhaustive": findings.complete,
-        "collision_odds": findings.stats.collision_odds,
+        "counterexample": None if w is None else str(w.path),
+        "steps": None if w is None else w.length,
+        "loop": None if w is None else w.loop,
+        "unwritten": j.unwritten,
     }
-    if j.unwritten is not None:
-        row["unwritten"] = j.unwritten
-    if j.written is not None:
-        row["counterexample"] = str(j.written.path)
-        row["steps"] = j.written.length
-        row["loop"] = j.written.loop
-    return row
 
 
 # --- conform and replay ----------------------------------------------------------------------

@@ -38,9 +38,9 @@ from model_check.counterexample import (
     trace_path,
     write_counterexample,
 )
-from model_check.engine import Bounds, Status
+from model_check.engine import Bounds, Findings, Stats, Status, Verdict
 from model_check.properties import BY_NAME, CATALOGUE, able
-from model_check.report import check_exit_code
+from model_check.report import CheckReport, Judged, check_exit_code
 from model_check.standard import ROOT, SCENARIOS, TRACES, checked
 from reference.model import MUTANTS, State, choices, initial, step
 from reference.scenario import Box, Fault, Scenario
@@ -369,22 +369,44 @@ def test_check_exit_codes_and_json(tmp_path: Path) -> None:
     assert "max-states" in bounded.stdout
 
 
+def _verdict_words() -> dict[str, int]:
+    """spec/checking.md 2.1's table of verdict words: each word and its exit code."""
+    text = (ROOT / "spec" / "checking.md").read_text(encoding="utf-8")
+    section = text.split("### 2.1 The words\n")[1].split("\n### ")[0]
+    rows = re.findall(r"^\| `([^`]+)` \| (\d) \|", section, re.M)
+    return {word: int(code) for word, code in rows}
+
+
+def test_the_verdict_words_are_the_specs() -> None:
+    """spec/checking.md 2.1: the table of verdict words is every word check prints, each with
+    its exit code; `no violation` (check --simulate, section 8) is among them, never holds."""
+    words = _verdict_words()
+    shown = {render.WORDS.get(s, str(s)): s for s in Status}
+    assert set(words) == set(shown)
+    scenario = load_scenario(SCENARIOS / "two-robots-one-heavy.yaml")
+    for word, code in words.items():
+        verdict = Verdict(CATALOGUE[0], shown[word], "")
+        findings = Findings("python", (verdict,), Stats(1, 0, 0, 0.0, 0.0), None)
+        report = CheckReport("", scenario, findings, (Judged(verdict),))
+        assert check_exit_code([report]) == code, word
+
+
 def test_every_rendering_reads_one_report(tmp_path: Path) -> None:
     """spec/checking.md sections 2 and 5: the lines, the verdict table and --json all render
     one CheckReport: the same verdicts in the same order, and the counterexample it wrote."""
     file = str(SCENARIOS / "two-robots-one-heavy.yaml")
     scenario = dataclasses.replace(load_scenario(file), mutant="solo-heavy")
     report = commands.check_scenario(PythonEngine(), file, scenario, CATALOGUE, Bounds(), tmp_path)
-    rows = json.loads(render.check_json([report]))["verdicts"]
+    rows = json.loads(render.check_json([report], Bounds()))["verdicts"]
     assert [r["verdict"] for r in rows] == [j.verdict.status for j in report.judged]
     table = render.check_table([report], CATALOGUE)
     line = next(line for line in table if line.startswith(f"  {scenario.name} "))
     assert line.split()[2:-2] == [render.mark(j.verdict) for j in report.judged]
-    text = render.check_text(report, quiet=True)
+    text = render.check_text(report, quiet=True, verbose=True)
     for row in rows:
         assert any(line.startswith(f"  {row['property']:36} {row['kind']:11}") for line in text)
     (written,) = [j.written for j in report.judged if j.written is not None]
-    (row,) = [r for r in rows if "counterexample" in r]
+    (row,) = [r for r in rows if r["counterexample"] is not None]
     assert (row["counterexample"], row["steps"]) == (str(written.path), written.length)
     assert written.path.exists()
     assert check_exit_code([report]) == 1

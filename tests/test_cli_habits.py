@@ -49,6 +49,18 @@ def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
             " spin? expected one of python, spin",
         ),
         (
+            ("check", "-simulate", "3"),
+            "help-alliance check: error: unrecognized argument -simulate: did you mean --simulate?",
+        ),
+        (
+            ("check", "-jsn"),
+            "help-alliance check: error: unrecognized argument -jsn: did you mean --json?",
+        ),
+        (
+            ("check", "-q"),
+            "help-alliance check: error: unrecognized argument -q: did you mean --quiet?",
+        ),
+        (
             ("chek",),
             "help-alliance: error: argument COMMAND: invalid choice: 'chek': did you mean check?",
         ),
@@ -58,7 +70,8 @@ def test_a_misspelt_name_gets_the_nearest_one(
     capsys: pytest.CaptureFixture[str], args: tuple[str, ...], line: str
 ) -> None:
     """Issue 16 section 4: did-you-mean for unknown flags, property names and mutant names,
-    in the one line of bad input (exit 2)."""
+    in the one line of bad input (exit 2); a flag after one dash, as TLC spells them
+    (-simulate), or a letter that begins only one flag, gets the long flag it names."""
     code, out, err = run(capsys, *args)
     assert (code, out) == (2, "")
     assert err.startswith(line), err

@@ -134,9 +134,9 @@ def test_vacuous_holds_names_what_never_happened(tmp_path: Path) -> None:
     is ever in flight, no acceptance sent, no pair pushes, no heavy box, nobody waits; the box
     does move short of the wall, so heavy-box-never-moves-alone is not vacuous."""
     file = _file(tmp_path, ONE_ROBOT)
-    done = cli("check", file, "--quiet", "--out", str(tmp_path / "t"))
+    done = cli("check", file, "--quiet", "--verbose", "--out", str(tmp_path / "t"))
     assert done.returncode == 0, done.stderr
-    lines = {x.split()[0]: x for x in done.stdout.splitlines() if x.startswith("  ")}
+    lines = _verdict_lines(done.stdout)
     assert (
         "holds (vacuous: no message copy ever in flight): exhaustive, 6 states"
         in (lines["delivery-within-bound"])
@@ -211,7 +211,7 @@ def test_a_bound_says_how_far_the_search_got(tmp_path: Path) -> None:
     the depth to which the search is complete and the frontier; liveness stays plain."""
     done = cli("check", THREE, "--max-states", "50", "--quiet", "--out", str(tmp_path))
     assert done.returncode == 2
-    lines = {x.split()[0]: x for x in done.stdout.splitlines() if x.startswith("  ")}
+    lines = _verdict_lines(done.stdout)
     assert lines["one-active-behaviour"].endswith(
         "unknown (max-states 50): no violation among 50 states, complete to depth 8,"
         " frontier at depth 9"
@@ -220,10 +220,13 @@ def test_a_bound_says_how_far_the_search_got(tmp_path: Path) -> None:
         "unknown (max-states 50): no verdict short of the whole graph"
     )
     assert "summary: 0 holds (0 vacuous), 0 VIOLATED, 13 unknown, 1 n/a" in done.stdout
-    rows = _rows(_json(cli("check", THREE, "--max-states", "50", "--json", "--out", str(tmp_path))))
+    data = _json(cli("check", THREE, "--max-states", "50", "--json", "--out", str(tmp_path)))
+    rows = _rows(data)
     row = rows["handshake-in-order"]
     assert (row["verdict"], row["bound"], row["limit"]) == ("unknown", "max-states", 50)
-    assert (row["complete_depth"], row["frontier_depth"], row["states"]) == (8, 9, 50)
+    assert (row["complete_depth"], row["frontier_depth"]) == (8, 9)
+    (search,) = data["scenarios"]  # type: ignore[misc]
+    assert (search["states"], search["stopped"], search["exhaustive"]) == (50, "max-states", False)
     assert rows["priority-preemption-possible"]["bound"] is None  # n/a
 
 
@@ -252,7 +255,7 @@ def test_max_depth_is_a_bounded_verdict(tmp_path: Path) -> None:
     still unknown and exit 2; liveness plain unknown."""
     done = cli("check", THREE, "--max-depth", "4", "--quiet", "--out", str(tmp_path))
     assert done.returncode == 2
-    lines = {x.split()[0]: x for x in done.stdout.splitlines() if x.startswith("  ")}
+    lines = _verdict_lines(done.stdout)
     assert "unknown (max-depth 4): no violation up to depth 4 (" in lines["no-deadlock"]
     assert "holds" not in lines["no-deadlock"]
     assert "up to depth" not in lines["no-stuck-behaviour"]
@@ -291,3 +294,10 @@ def test_help_documents_the_exit_codes() -> None:
     said = " ".join(done.stdout.split())
     assert "exit codes: 0 every property holds, is n/a or has no witness 1 a property is" in said
     assert "(with --strict, also: one is n/a, holds vacuously or has no witness)" in said
+
+
+def _verdict_lines(stdout: str) -> dict[str, str]:
+    """check's verdict lines by property, those above the matrix (whose staircase of names
+    is indented too)."""
+    above = stdout.split("\nverdicts (")[0]
+    return {x.split()[0]: x for x in above.splitlines() if x.startswith("  ")}

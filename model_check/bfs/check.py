@@ -13,6 +13,7 @@ that was hit makes it ``unknown``, with the bound and how far the search got
 
 from __future__ import annotations
 
+import itertools
 from array import array
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ from model_check.engine import (
     Lasso,
     Progress,
     Reach,
+    Snapshot,
     Stats,
     Verdict,
     limit,
@@ -53,7 +55,9 @@ class PythonEngine:
     ) -> Findings:
         def watch(graph: Graph, queue: int) -> None:
             assert progress is not None
-            progress(stats(graph), queue)
+            starts = [*graph.level_start, graph.states]
+            levels = tuple(b - a for a, b in itertools.pairwise(starts))
+            progress(Snapshot(stats(graph), queue, graph.expanded, levels))
 
         graph, verdicts = check(scenario, properties, bounds, watch if progress else None)
         return Findings(self.name, tuple(verdicts), stats(graph), graph.stopped)

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 from model_check.bfs.storage import Parts, Visited, Waiting
-from model_check.engine import Bounds, rss_mib
+from model_check.engine import PROGRESS_SECONDS, Bounds, rss_mib
 from reference.model import Choice, Memo, State, initial, is_terminal, iter_choices, step
 from reference.scenario import Scenario
 
@@ -150,7 +150,7 @@ def explore(
 
     add(initial(scenario), -1, -1, 0)
     next_check = 0
-    next_report = started + 2.0
+    next_report = started + PROGRESS_SECONDS
 
     def bound_hit() -> str | None:
         """The bound hit, looked at once 1024 steps have passed since the last look: steps,
@@ -163,7 +163,7 @@ def explore(
         next_check = graph.transitions + 1024
         reason = _bound_hit(graph, bounds, started)
         if reason is None and progress is not None and time.monotonic() >= next_report:
-            next_report = time.monotonic() + 2.0
+            next_report = time.monotonic() + PROGRESS_SECONDS
             graph.seconds = time.monotonic() - started
             graph.peak_rss_mib = max(graph.peak_rss_mib, rss_mib())
             progress(graph, len(queue))

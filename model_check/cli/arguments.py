@@ -37,10 +37,15 @@ class Parser(argparse.ArgumentParser):
         # were likely meant to be, which the top parser, reporting them, does not.
         parsed, extras = super().parse_known_args(args, namespace)
         flags = [o[2:] for o in self._option_string_actions if o.startswith("--")]
-        for extra in (e for e in extras if e.startswith("--")):
-            # Compared without the dashes, which every flag shares and would make alike.
-            near = difflib.get_close_matches(extra[2:].split("=", 1)[0], flags, n=1)
-            if near:
+        for extra in (e for e in extras if re.match(r"--?[A-Za-z]", e)):
+            # Compared without the dashes, which every flag shares and would make alike; a
+            # word after one dash (TLC's -simulate, -depth) is the long flag it names, and
+            # a letter the one long flag it begins, if only one does.
+            name = extra.lstrip("-").split("=", 1)[0]
+            near = difflib.get_close_matches(name, flags, n=1)
+            if len(name) == 1:
+                near = [f for f in flags if f.startswith(name)]
+            if len(near) == 1:
                 self.error(f"unrecognized argument {extra}: did you mean --{near[0]}?")
         return parsed, extras
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 from model_check import commands, render
 from model_check.bfs.export import MAX_GRAPH_STATES
-from model_check.cli.arguments import Parser, add_bounds, epilog, positive
+from model_check.cli.arguments import Parser, add_bounds, epilog, natural, positive
 from model_check.cli.report import reports_beside
-from model_check.engine import Stats
+from model_check.engine import Bounds, Snapshot
 from model_check.properties import CATALOGUE
 from model_check.report import check_exit_code
 from model_check.spin import cli as spin_cli
@@ -36,8 +37,8 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
                 (2, "a bound was hit (spec/checking.md section 2), or bad input"),
             ],
             "check --mutant no-help",
-            "check spec/scenarios/two-robots-one-heavy.yaml --property mission-completes"
-            " no-deadlock",
+            "check spec/scenarios/four-robots-two-heavy-lossy.yaml --simulate 200 --seed 7"
+            " --property mission-completes no-deadlock",
         ),
     )
     chk.add_argument(
@@ -78,7 +79,33 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         metavar="DIR",
         help="folder for counterexamples, made when there is one to write (default: traces)",
     )
+    chk.add_argument(
+        "--simulate",
+        type=positive,
+        metavar="N",
+        help="instead of exploring, judge N random runs (spec/checking.md section 8): a"
+        " violation is a counterexample as ever; none is 'no violation in N random runs',"
+        " never holds",
+    )
+    chk.add_argument(
+        "--depth",
+        type=positive,
+        metavar="D",
+        help="with --simulate: at most D ticks a run (default: the scenario's simulation ticks)",
+    )
+    chk.add_argument(
+        "--seed",
+        type=natural,
+        metavar="S",
+        help="with --simulate: run r has seed S+r-1, as simulate --seed (default: drawn at"
+        " random, and printed)",
+    )
     chk.add_argument("--quiet", action="store_true", help="do not print counterexample steps")
+    chk.add_argument(
+        "--verbose",
+        action="store_true",
+        help="print every property's verdict line (default: those that are not holds)",
+    )
     chk.add_argument(
         "--full",
         action="store_true",
@@ -111,13 +138,27 @@ def run(args: argparse.Namespace) -> int:
     files = commands.check_files(args.scenario)
     if not args.scenario and not args.json:
         _show(render.standard_set(len(files), commands.left_out()))
+    simulated = commands.simulation(
+        args.simulate,
+        args.depth,
+        args.seed,
+        {
+            "--depth": args.depth,
+            "--seed": args.seed,
+            "--engine spin": args.engine == "spin",
+            "--graph": args.graph,
+            "--max-states": args.max_states,
+            "--max-depth": args.max_depth,
+            "--max-memory": args.max_memory,
+        },
+    )
     scenarios = commands.load_scenarios(files, args.mutant)
     if args.graph is not None:
         commands.graph_file(args.graph, scenarios, args.engine)
     out = commands.prepare_out(args.out, scenarios, props)
-    engine = spin_cli.engine_for(args)
+    engine = simulated or spin_cli.engine_for(args)
     bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
-    watch = _progress if args.progress or sys.stderr.isatty() else None
+    shown = args.progress or sys.stderr.isatty()
     if args.graph is not None:  # before the check: a graph too big is refused at once
         graph = commands.export_graph(args.graph, scenarios[0][1], props, bounds).graph
         assert graph is not None
@@ -126,23 +167,25 @@ def run(args: argparse.Namespace) -> int:
     reports = []
     for file, scenario in scenarios:
         # Files first: a standard output that fails (a full disk) loses no counterexample.
+        watch = functools.partial(_progress, render.title(scenario), bounds) if shown else None
         report = commands.check_scenario(engine, file, scenario, props, bounds, out, watch)
         reports.append(report)
         if args.report:
             reports_beside(report)
         if not args.json:
-            _show(render.check_text(report, args.quiet, args.full))
-    print(
-        render.check_json(reports) if args.json else "\n".join(render.check_table(reports, props))
-    )
+            _show(render.check_text(report, args.quiet, args.full, args.verbose))
+    if args.json:
+        print(render.check_json(reports, bounds))
+    else:
+        print("\n".join(render.check_table(reports, props)))
     error = commands.unwritten(reports)
     if error is not None:
         raise error
     return check_exit_code(reports, args.strict)
 
 
-def _progress(stats: Stats, queue: int) -> None:
-    print(render.progress(stats, queue), file=sys.stderr)
+def _progress(title: str, bounds: Bounds, snap: Snapshot) -> None:
+    print(render.progress(title, snap, bounds), file=sys.stderr, flush=True)
 
 
 def _show(lines: list[str]) -> None:

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import functools
+import sys
 
 from model_check import commands, render
 from model_check.cli.arguments import Parser, add_bounds, epilog
-from model_check.engine import default_memory_mib
+from model_check.conformance.oracle import Reading
+from model_check.engine import Bounds, default_memory_mib
 
 MEMORY_MIB = 1024
 """conform's default memory bound, lower than check's (80% of the memory available): judged
@@ -39,6 +42,11 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help="an event log (JSON Lines) or an ITF trace, told apart by their content",
     )
     con.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    con.add_argument(
+        "--progress",
+        action="store_true",
+        help="report progress on stderr (on by itself when stderr is a terminal)",
+    )
     add_bounds(
         con,
         "model steps to try",
@@ -49,6 +57,13 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
 def run(args: argparse.Namespace) -> int:
     memory = args.max_memory or min(m for m in (MEMORY_MIB, default_memory_mib()) if m)
     bounds = commands.bounds(args.max_states, None, args.max_seconds, memory)
-    report = commands.conform_file(args.scenario, args.log, bounds)
+    watch = None
+    if args.progress or sys.stderr.isatty():
+        watch = functools.partial(_progress, f"conform {args.log}", bounds)
+    report = commands.conform_file(args.scenario, args.log, bounds, watch)
     print(render.conform_json(report) if args.json else "\n".join(render.conform_text(report)))
     return report.exit_code
+
+
+def _progress(title: str, bounds: Bounds, total: int | None, reading: Reading) -> None:
+    print(render.conform_progress(title, reading, total, bounds), file=sys.stderr, flush=True)

@@ -30,7 +30,7 @@ from model_check.conformance.explain import (
 )
 from model_check.conformance.tally import Failure, Tally, judge
 from model_check.counterexample import confirm, read_trace
-from model_check.engine import Bounds, rss_mib
+from model_check.engine import PROGRESS_SECONDS, Bounds, rss_mib
 from reference.errors import HelpAllianceError, Invalid, LogError, quote
 from reference.formats.event_log import (
     COMPLETABLE,
@@ -156,8 +156,10 @@ class Oracle:
         gaps: Iterable[tuple[int, int]] = (),
         bounds: Bounds = Bounds(),
         wide: int = 4096,
+        progress: Callable[[Reading], None] | None = None,
     ) -> None:
         self.scenario = scenario
+        self.progress = progress
         try:  # the header's values, refused as the header's would be
             self.complete, self.gaps = complete_kinds(tuple(complete)), gap_ranges(tuple(gaps))
         except Invalid as e:
@@ -183,6 +185,7 @@ class Oracle:
         self.widest = 1
         self.steps = 0
         self._started = time.monotonic()
+        self._next_report = self._started + PROGRESS_SECONDS
 
     # --- input -------------------------------------------------------------------------------
     def feed(self, event: dict[str, Any] | Line) -> None:
@@ -440,7 +443,13 @@ class Oracle:
     def _check_clock(self, where: str) -> None:
         """The bounds that reading the log spends too: time and memory."""
         b = self.bounds
-        elapsed = time.monotonic() - self._started
+        now = time.monotonic()
+        elapsed = now - self._started
+        if self.progress is not None and now >= self._next_report:
+            self._next_report = now + PROGRESS_SECONDS
+            self.progress(
+                Reading(self._fed, self.tick, len(self.frontier), self.steps, elapsed, rss_mib())
+            )
         if b.max_seconds is not None and elapsed >= b.max_seconds:
             raise BoundHit(f"max-seconds: {b.max_seconds:g} s, {where}")
         if b.max_memory_mib is not None and rss_mib() >= b.max_memory_mib:
@@ -515,10 +524,28 @@ def _may_match(
     return found == wanted_found if "found" in complete else wanted_found <= found
 
 
-def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> ConformVerdict:
+@dataclass(frozen=True)
+class Reading:
+    """How far the oracle is, for a progress line: event lines fed, the last tick judged,
+    the frontier's states, the model steps tried, seconds, and the resident size in MiB."""
+
+    lines: int
+    tick: int
+    frontier: int
+    steps: int
+    seconds: float
+    rss_mib: float
+
+
+def conform(
+    scenario: Scenario,
+    log: Log | LogReader,
+    bounds: Bounds = Bounds(),
+    progress: Callable[[Reading], None] | None = None,
+) -> ConformVerdict:
     """Judge a log (spec/conformance.md section 2): a :class:`Log` read whole, or one being
     read, line by line as it is judged, within the bounds (``LogError`` on a bad line)."""
-    oracle = Oracle(scenario, log.complete, log.gaps, bounds)
+    oracle = Oracle(scenario, log.complete, log.gaps, bounds, progress=progress)
     try:
         for line in log.lines if isinstance(log, Log) else log:
             oracle.feed(line)

@@ -36,6 +36,7 @@ from model_check.engine import (
     Findings,
     Progress,
     Reach,
+    Snapshot,
     Stats,
     Status,
     Verdict,
@@ -151,7 +152,7 @@ class _Search:
     def _watch(self, states: int, transitions: int, depth: int, memory: float) -> None:
         if self.progress is not None:
             seconds = time.monotonic() - self.started
-            self.progress(Stats(states, transitions, depth, seconds, memory), 0)
+            self.progress(Snapshot(Stats(states, transitions, depth, seconds, memory)))
 
     def _pan(self, verifier: Path, args: list[str], checks: int) -> PanRun:
         """A run of ``verifier``; one cut by the depth of pan's stack again with a deeper
