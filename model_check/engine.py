@@ -190,7 +190,8 @@ class Findings:
 
     @property
     def complete(self) -> bool:
-        return self.stopped is None
+        """The whole graph was searched: never for random runs, however many."""
+        return self.stopped is None and self.runs is None
 
 
 @dataclass(frozen=True)

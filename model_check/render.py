@@ -39,17 +39,29 @@ def mutants() -> list[str]:
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:
     """The note on the standard set, filled to the terminal's width (at most 100 columns),
-    never inside a scenario's name."""
-    note = (
-        f"the standard set: {files} scenarios; left out (millions of states, name them to"
-        f" check them under bounds): {', '.join(left_out) or 'none'}"
+    never inside a phrase or a scenario's name."""
+    names = [f"{name}," for name in left_out] or ["none"]
+    names[-1] = names[-1].rstrip(",")
+    return _fill(
+        [
+            f"the standard set: {files} scenarios;",
+            "left out (millions of states, name them to check them under bounds):",
+            *names,
+        ]
     )
-    return _fill(note)
 
 
-def _fill(text: str) -> list[str]:
+def _fill(phrases: Sequence[str]) -> list[str]:
+    """The phrases in lines as wide as the terminal, at most WIDTH: a line breaks only
+    between two phrases (or inside one wider than a line)."""
     width = min(shutil.get_terminal_size((WIDTH, 24)).columns, WIDTH)
-    return textwrap.wrap(text, width, break_on_hyphens=False, break_long_words=False)
+    lines: list[str] = []
+    for phrase in phrases:
+        if lines and len(lines[-1]) + 1 + len(phrase) <= width:
+            lines[-1] += " " + phrase
+        else:
+            lines += textwrap.wrap(phrase, width, break_on_hyphens=False) or [""]
+    return lines
 
 
 WIDTH = 100
@@ -199,17 +211,18 @@ def run_length(steps: int, loop: int | None) -> str:
 def check_text(
     report: CheckReport, quiet: bool, full: bool = False, verbose: bool = False
 ) -> list[str]:
-    """A scenario's statistics, then a line per verdict other than a plain holds (a vacuous
-    one included; ``verbose``: every property), with its counterexample's file and (unless
-    ``quiet``) its timeline: what changed tick by tick, a prefix shared with a counterexample
-    printed above said once; ``full``: every tick whole (spec/checking.md 5)."""
+    """A scenario's statistics, then a line per verdict other than a plain holds or a no
+    violation (a vacuous holds included; ``verbose``: every property), with its
+    counterexample's file and (unless ``quiet``) its timeline: what changed tick by tick, a
+    prefix shared with a counterexample printed above said once; ``full``: every tick whole
+    (spec/checking.md 5)."""
     lines = [_heading(report)]
     printed: list[tuple[str, list[Choice]]] = []
-    quiet_holds = 0
+    unsaid = {Status.HOLDS: 0, Status.NO_VIOLATION: 0}
     for j in report.judged:
         v = j.verdict
-        if v.status == Status.HOLDS and v.vacuous is None and not verbose:
-            quiet_holds += 1
+        if v.status in unsaid and v.vacuous is None and not verbose:
+            unsaid[v.status] += 1
             continue
         said = verdict_line(v)
         if j.written is not None:
@@ -241,8 +254,13 @@ def check_text(
                 printed.append((v.prop.name, w.steps))
         if j.unwritten is not None:
             lines.append(f"    counterexample not written: {j.unwritten}")
-    if quiet_holds:
-        lines.append(f"  and {quiet_holds} more hold (--verbose lists them)")
+    if unsaid[Status.HOLDS]:
+        lines.append(f"  and {unsaid[Status.HOLDS]} more hold (--verbose lists them)")
+    if unsaid[Status.NO_VIOLATION]:
+        lines.append(
+            f"  and {unsaid[Status.NO_VIOLATION]} more with no violation in the random runs"
+            " (--verbose lists them)"
+        )
     return lines
 
 
@@ -267,8 +285,10 @@ def _heading(report: CheckReport) -> str:
 def check_table(reports: Sequence[CheckReport], props: Sequence[Property]) -> list[str]:
     """The verdict matrix: one line per scenario, one column per property, each column under
     its property's name (a staircase of names); then the summary."""
-    legend = ", ".join(f"{MARKS[s]} {LEGEND[s]}" for s in Status)
-    lines = ["", *_fill(f"verdicts ({legend}; {VACUOUS_MARK} holds vacuously):")]
+    legend = [f"{MARKS[s]} {LEGEND[s]}," for s in Status]
+    legend.insert(1, f"{VACUOUS_MARK} holds vacuously,")
+    legend[0], legend[-1] = f"verdicts ({legend[0]}", legend[-1].rstrip(",") + "):"
+    lines = ["", *_fill(legend)]
     width = max(len("scenario"), *(len(_title(r)) for r in reports))
     left = " " * (width + 3)
     lines += [left + "| " * n + p.name for n, p in enumerate(props)]

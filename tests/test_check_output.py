@@ -95,7 +95,7 @@ def test_the_matrix_names_its_columns(tmp_path: Path) -> None:
 
 def test_the_standard_set_note_breaks_between_names(monkeypatch: pytest.MonkeyPatch) -> None:
     """Issue 16 section 4: the "left out" note is filled to the terminal's width (at most 100
-    columns), never inside a phrase's name: every scenario name is whole on one line."""
+    columns), never inside a phrase or a name: every scenario name is whole on one line."""
     names = ["three-robots-one-heavy-lossy", "four-robots-two-heavy-lossy", "x-lossy"]
     for columns in (40, 72, 200):
         monkeypatch.setenv("COLUMNS", str(columns))
@@ -103,6 +103,9 @@ def test_the_standard_set_note_breaks_between_names(monkeypatch: pytest.MonkeyPa
         assert all(len(x) <= min(columns, 100) for x in lines)
         assert sum(" ".join(lines).count(n) for n in names) == 3
         assert all(not x.endswith("-") for x in lines)
+        if columns >= 72:  # wide enough for the phrase: it is never broken
+            phrase = "left out (millions of states, name them to check them under bounds):"
+            assert any(phrase in x for x in lines)
     assert " ".join(render.standard_set(11, names)).startswith(
         "the standard set: 11 scenarios; left out (millions of states, name them to check them"
     )

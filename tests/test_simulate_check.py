@@ -116,7 +116,10 @@ def test_no_violation_is_never_holds() -> None:
     assert (findings.runs.done, findings.runs.ended + findings.runs.lassos) == (6, 6)
     done = cli("check", TWO, "--simulate", "6", "--seed", "5", "--quiet")
     assert done.returncode == 0, done.stderr
-    rows = [x for x in done.stdout.split("\nverdicts (")[0].splitlines() if x.startswith("  ")]
+    above = done.stdout.split("\nverdicts (")[0].splitlines()
+    assert above[-1] == "  and 13 more with no violation in the random runs (--verbose lists them)"
+    every = cli("check", TWO, "--simulate", "6", "--seed", "5", "--quiet", "--verbose").stdout
+    rows = [x for x in every.split("\nverdicts (")[0].splitlines() if x.startswith("  ")]
     assert len(rows) == len(CATALOGUE)  # no "more hold" line: none holds
     assert not any(x.split(None, 2)[2].startswith("holds") for x in rows)
     assert "summary: 0 holds (0 vacuous), 0 VIOLATED, 0 unknown, 1 n/a, 13 no violation" in (

@@ -219,7 +219,7 @@ def test_counterexamples_replay_through_the_reference(spin: Tools, tmp_path: Pat
     )
     assert done.returncode == 1, done.stderr
     rows = json.loads(done.stdout)["verdicts"]
-    written = [r for r in rows if "counterexample" in r]
+    written = [r for r in rows if r["counterexample"] is not None]
     assert {r["property"] for r in written} == set(EXPECTED["two-robots-one-heavy"]["no-help"])
     assert all(r["loop"] is not None for r in written)
     for row in written:
@@ -238,7 +238,7 @@ def test_counterexamples_replay_through_the_reference(spin: Tools, tmp_path: Pat
         str(tmp_path),
     )
     rows = json.loads(done.stdout)["verdicts"]
-    for row in (r for r in rows if "counterexample" in r):
+    for row in (r for r in rows if r["counterexample"] is not None):
         assert row["loop"] is None
         assert cli("replay", str(row["counterexample"]), "--quiet").returncode == 0
 
