@@ -292,7 +292,11 @@ def test_help_documents_the_exit_codes() -> None:
     done = cli("check", "--help")
     assert "--strict" in done.stdout
     said = " ".join(done.stdout.split())
-    assert "exit codes: 0 every property holds, is n/a or has no witness 1 a property is" in said
+    assert (
+        "exit codes: 0 every property holds, is n/a or has no witness (--simulate: or has no"
+        in said
+    )
+    assert "violation) 1 a property is" in said
     assert "(with --strict, also: one is n/a, holds vacuously or has no witness)" in said
 
 

@@ -23,12 +23,17 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         description="Explore each scenario breadth-first and say for each property: holds "
         "(exhaustively; 'vacuous' when what it is about never happens), violated (with a "
         "shortest counterexample written to --out), unknown (which bound was hit, and how far "
-        "the search got), or n/a (why the scenario breaks its assumption).",
+        "the search got), or n/a (why the scenario breaks its assumption). With --simulate N, "
+        "judge N random runs instead: a violation, or no violation in N random runs.",
         usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]] [--mutant NAME]"
         " [options]",
         epilog=epilog(
             [
-                (0, "every property holds, is n/a or has no witness"),
+                (
+                    0,
+                    "every property holds, is n/a or has no witness (--simulate: or has no"
+                    " violation)",
+                ),
                 (
                     1,
                     "a property is violated (with --strict, also: one is n/a, holds vacuously "
@@ -104,7 +109,8 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     chk.add_argument(
         "--verbose",
         action="store_true",
-        help="print every property's verdict line (default: those that are not holds)",
+        help="print every property's verdict line (default: those other than holds and no"
+        " violation)",
     )
     chk.add_argument(
         "--full",
