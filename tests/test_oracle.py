@@ -766,7 +766,7 @@ def test_conform_bounds_its_memory_at_1024_mib_unless_told(
     resident (or check's default where that is less); --max-memory sets it."""
     asked: list[Bounds] = []
 
-    def judged(scenario: str, log: str, bounds: Bounds) -> Any:
+    def judged(scenario: str, log: str, bounds: Bounds, progress: object = None) -> Any:
         asked.append(bounds)
         verdict = oracle_module.ConformVerdict("conforms", 0, 1, 1, 0, 0.0)
         return ConformReport(log, "s", verdict)
