@@ -59,9 +59,9 @@ class CheckReport:
 
 
 def check_exit_code(reports: Sequence[CheckReport], strict: bool = False) -> int:
-    """0 every property holds (or is n/a, or has no witness), 1 one is violated, 2 a bound
-    was hit; with ``strict``, 1 also when one is n/a, holds vacuously or has no witness: it
-    was not exercised (spec/checking.md section 2.4)."""
+    """0 every property holds (or is n/a, has no witness, or no violation in random runs), 1
+    one is violated, 2 a bound was hit; with ``strict``, 1 also when one is n/a, holds
+    vacuously or has no witness: it was not exercised (spec/checking.md section 2.5)."""
     verdicts = [j.verdict for r in reports for j in r.judged]
     statuses = {v.status for v in verdicts}
     if Status.VIOLATED in statuses:
