@@ -9,17 +9,22 @@ import json
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from model_check import render
 from model_check.bfs import explore
+from model_check.bfs.check import check
 from model_check.cli import main
 from model_check.conformance import oracle
 from model_check.conformance.oracle import Reading
-from model_check.counterexample import confirm, load_trace, read_run
+from model_check.counterexample import confirm, load_trace, read_run, replay
 from model_check.engine import Bounds, Snapshot, Stats, Status
 from model_check.properties import BY_NAME, CATALOGUE
 from model_check.simulation import SimulationEngine
 from model_check.standard import ROOT, SCENARIOS
+from model_check.strategies import scenarios
+from reference.model import MUTANTS, initial
 from reference.scenario_yaml import load_scenario
 from reference.simulate import run as simulate
 
@@ -294,3 +299,30 @@ def test_the_readme_example_of_simulate_runs(tmp_path: Path) -> None:
             assert any(x.startswith(line[:-3]) for x in printed), line
         else:
             assert line in printed, line
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.data())
+def test_random_runs_find_only_what_the_explorer_finds(data: st.DataObject) -> None:
+    """spec/checking.md section 8: a random run judges with the explorer's predicates, and a
+    lasso it closes is a cycle of the graph, so on a graph explored whole every violation
+    the runs find is one the explorer finds (the runs may miss some), and each is a path of
+    the model whose lasso closes where it says."""
+    sc = dataclasses.replace(
+        data.draw(scenarios(max_robots=2, max_boxes=2)),
+        mutant=data.draw(st.sampled_from(["", *MUTANTS])),
+    )
+    seed = data.draw(st.integers(0, 2**16))
+    sim = SimulationEngine(4, 40, seed).run(sc, CATALOGUE, Bounds())
+    graph, explored = check(sc, CATALOGUE, Bounds(max_states=5000))
+    for ran, whole in zip(sim.verdicts, explored, strict=True):
+        assert ran.status != Status.NO_WITNESS
+        if ran.status != Status.VIOLATED:
+            continue
+        assert ran.counterexample is not None
+        walked = replay(sc, ran.counterexample.stem + ran.counterexample.cycle)
+        if ran.counterexample.loop is not None:
+            states = [initial(sc)] + [s for _, s in walked]
+            assert states[-1] == states[ran.counterexample.loop]
+        if graph.complete:
+            assert whole.status == Status.VIOLATED, ran.prop.name
