@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model_check import render
+from model_check import render, simulation
 from model_check.bfs import explore
 from model_check.bfs.check import check
 from model_check.cli import main
@@ -248,6 +248,16 @@ def test_check_prints_progress_only_when_asked_or_at_a_terminal(
     assert "MiB of max-memory " in err[-1]
     assert main(args) == 1
     assert capsys.readouterr().err == ""
+
+
+def test_a_simulation_reports_the_run_it_is_at(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 16 section 3: --simulate's progress gives the runs done of those asked."""
+    monkeypatch.setattr(simulation, "PROGRESS_SECONDS", 0.0)
+    seen: list[Snapshot] = []
+    SimulationEngine(3, 10, 1).run(load_scenario(TWO), CATALOGUE, Bounds(), seen.append)
+    assert seen
+    assert {s.runs for s in seen} == {(0, 3), (1, 3), (2, 3)}
+    assert seen[-1].stats.states > seen[0].stats.states
 
 
 def test_conform_prints_its_progress_through_the_log(
