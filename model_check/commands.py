@@ -284,11 +284,12 @@ def conform_file(
     scenario_file: str,
     log: str,
     bounds: Bounds,
-    progress: Callable[[int | None, Reading], None] | None = None,
+    progress: Callable[[str, int | None, Reading], None] | None = None,
 ) -> ConformReport:
     """Judge an event log, or an ITF trace, of a run: told by its content (issue 16 section
     4), or where that cannot be looked at (a pipe), by a name ending in ``.itf.json``.
-    ``progress`` is told the log's event lines (when it is a file), and how far the oracle is."""
+    ``progress`` is told the scenario's name, the log's event lines (when it is a file), and
+    how far the oracle is."""
     scenario = load_scenario(scenario_file)
     kind = file_kind(log)
     if kind == ITF or (kind is None and log.endswith(".itf.json")):
@@ -296,7 +297,7 @@ def conform_file(
     else:
         watch = None
         if progress is not None:
-            watch = functools.partial(progress, _event_lines(log))
+            watch = functools.partial(progress, scenario.name, _event_lines(log))
         with open_log(log, scenario) as reader:  # judged as it is read, within the bounds
             verdict = conform(scenario, reader, bounds, watch)
     return ConformReport(log, scenario.name, verdict)

@@ -263,8 +263,9 @@ def test_a_simulation_reports_the_run_it_is_at(monkeypatch: pytest.MonkeyPatch) 
 def test_conform_prints_its_progress_through_the_log(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    """Issue 16 section 3, spec/conformance.md section 2: conform's progress gives the lines
-    read of the log's total, the tick judged, the frontier and the model steps."""
+    """Issue 16 section 3, spec/conformance.md section 2: conform's progress names the log and
+    the scenario and gives the lines read of the log's total, the tick judged, the frontier
+    and the model steps."""
     log = tmp_path / "run.jsonl"
     assert main(["simulate", TWO, "--quiet", "--seed", "4", "--log", str(log)]) == 0
     events = len(log.read_text().splitlines()) - 2
@@ -273,7 +274,7 @@ def test_conform_prints_its_progress_through_the_log(
     assert main(["conform", TWO, str(log), "--progress"]) == 0
     err = capsys.readouterr().err.splitlines()
     assert err
-    assert all(line.startswith(f"conform {log}: ") for line in err)
+    assert all(line.startswith(f"conform {log} (two-robots-one-heavy): ") for line in err)
     assert f" of {events:,} (" in err[-1]
     assert ", tick " in err[-1]
     assert " model steps (" in err[-1]

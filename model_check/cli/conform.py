@@ -59,11 +59,12 @@ def run(args: argparse.Namespace) -> int:
     bounds = commands.bounds(args.max_states, None, args.max_seconds, memory)
     watch = None
     if args.progress or sys.stderr.isatty():
-        watch = functools.partial(_progress, f"conform {args.log}", bounds)
+        watch = functools.partial(_progress, args.log, bounds)
     report = commands.conform_file(args.scenario, args.log, bounds, watch)
     print(render.conform_json(report) if args.json else "\n".join(render.conform_text(report)))
     return report.exit_code
 
 
-def _progress(title: str, bounds: Bounds, total: int | None, reading: Reading) -> None:
-    print(render.conform_progress(title, reading, total, bounds), file=sys.stderr, flush=True)
+def _progress(log: str, bounds: Bounds, scenario: str, total: int | None, r: Reading) -> None:
+    title = f"conform {log} ({scenario})"
+    print(render.conform_progress(title, r, total, bounds), file=sys.stderr, flush=True)
