@@ -1,4 +1,4 @@
-"""The exact worst- and best-case times of ``check`` (spec/checking.md section 8, D34)."""
+"""The exact worst- and best-case times of ``check`` (spec/checking.md section 9, D34)."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def _variant(name: str, **box: object) -> Scenario:
 
 
 def test_hand_checked_times_of_two_robots_one_heavy() -> None:
-    """spec/checking.md section 8 and D34, on two-robots-one-heavy (r0, r1 of strength 2;
+    """spec/checking.md section 9 and D34, on two-robots-one-heavy (r0, r1 of strength 2;
     b0 of weight 3, distance 4; theta 6, delta_fast 2; delays 0), with b0's search window
     varied. Search 1 gives one run: push(b0) reaches theta at t=3 in both robots, both
     searches end at t=4, b0 does not move, both enter wait and request help (both episodes
@@ -133,7 +133,7 @@ def every_completing_run(sc: Scenario) -> list[list[State]]:
 
 
 def test_times_are_those_of_every_run() -> None:
-    """spec/checking.md section 8: on small standard scenarios where mission-completes
+    """spec/checking.md section 9: on small standard scenarios where mission-completes
     holds, the worst and best mission times are the longest and shortest of every run that
     completes the mission, enumerated one by one, and the request-to-joint-push times those
     of every episode on them, found tick by tick from D34's words."""
@@ -160,7 +160,7 @@ WEAK_PAIR = make((1, 2, 2), (Box("b0", 4, 3),))
 
 
 def test_a_cycle_left_by_a_crash_makes_the_worst_case_unbounded() -> None:
-    """spec/checking.md section 8: where r0 may crash at any tick from 1 on, a run may go
+    """spec/checking.md section 9: where r0 may crash at any tick from 1 on, a run may go
     round the livelock of 6.1 (able fails there) any number of times before the crash lets
     r1 and r2 finish: no worst case, and no worst-case run; the best stays. Where the crash
     can only come in ticks 1 to 3, before the livelock, every run that completes is finite."""
@@ -183,7 +183,7 @@ def _on_graph(edges: dict[int, list[int]], goals: set[int], asks: list[int]) -> 
 
 
 def test_longest_and_shortest_paths_on_hand_made_graphs() -> None:
-    """spec/checking.md section 8, on graphs small enough to read: 0 -> 1 -> 2 -> 3 -> 4, the
+    """spec/checking.md section 9, on graphs small enough to read: 0 -> 1 -> 2 -> 3 -> 4, the
     goal 4; r0 begins an episode on box 0 in 1 (it asks in 1 and 2) and pushes jointly in 3
     (shared) or reaches the wall with its partner in 3 (its code there): 4 and 2 ticks,
     each way. A way round 1 -> 2 -> 1 makes both worst cases unbounded and leaves the best;
@@ -208,7 +208,7 @@ def test_longest_and_shortest_paths_on_hand_made_graphs() -> None:
 
 
 def test_times_are_not_reported_without_a_holds() -> None:
-    """spec/checking.md section 8: not reported, with the reason in one phrase, unless
+    """spec/checking.md section 9: not reported, with the reason in one phrase, unless
     mission-completes holds."""
     sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
     cases = [
@@ -229,7 +229,7 @@ def test_times_are_not_reported_without_a_holds() -> None:
 )
 @given(scenarios(max_robots=2, max_boxes=1))
 def test_every_simulation_lies_within_the_times(sc: Scenario) -> None:
-    """spec/checking.md section 8: on random small scenarios where mission-completes holds,
+    """spec/checking.md section 9: on random small scenarios where mission-completes holds,
     every seeded simulation that completes the mission (reference/simulate.py) completes it
     within [best, worst], and each of its episodes (D34) takes between the best and the worst
     request-to-joint-push time."""
@@ -248,7 +248,7 @@ def test_every_simulation_lies_within_the_times(sc: Scenario) -> None:
 
 
 def test_the_worst_case_run_is_written_and_replays(tmp_path: Path) -> None:
-    """spec/checking.md section 8: check --worst-case writes the run of the worst mission
+    """spec/checking.md section 9: check --worst-case writes the run of the worst mission
     time as SCENARIO.worst-case.itf.json, replay confirms it, its length is the worst time;
     --json gives the times per scenario beside the verdicts and the summary."""
     scenario = str(SCENARIO_DIR / "two-robots-one-heavy.yaml")
@@ -277,7 +277,7 @@ def test_the_worst_case_run_is_written_and_replays(tmp_path: Path) -> None:
 
 
 def test_the_default_output_says_the_times_and_writes_nothing(tmp_path: Path) -> None:
-    """spec/checking.md section 8: without --worst-case a check where everything holds
+    """spec/checking.md section 9: without --worst-case a check where everything holds
     writes no file; the block under the table gives worst / best per scenario, or why not;
     --worst-case is refused with the spin engine, which computes no times."""
     heavy = str(SCENARIO_DIR / "two-robots-one-heavy.yaml")
@@ -295,7 +295,7 @@ def test_the_default_output_says_the_times_and_writes_nothing(tmp_path: Path) ->
 
 
 def test_a_worst_case_file_in_the_way_is_refused_before_the_run(tmp_path: Path) -> None:
-    """spec/checking.md sections 5 and 8: with --worst-case, the worst-case trace's name is
+    """spec/checking.md sections 5 and 9: with --worst-case, the worst-case trace's name is
     looked at before the run, as a counterexample's is: a folder there is refused."""
     sc = load_scenario(SCENARIO_DIR / "two-robots-one-heavy.yaml")
     (tmp_path / "two-robots-one-heavy.worst-case.itf.json").mkdir()

@@ -13,6 +13,7 @@ that was hit makes it ``unknown``, with the bound and how far the search got
 
 from __future__ import annotations
 
+import itertools
 from array import array
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ from model_check.engine import (
     Lasso,
     Progress,
     Reach,
+    Snapshot,
     Stats,
     Verdict,
     limit,
@@ -54,7 +56,9 @@ class PythonEngine:
     ) -> Findings:
         def watch(graph: Graph, queue: int) -> None:
             assert progress is not None
-            progress(stats(graph), queue)
+            starts = [*graph.level_start, graph.states]
+            levels = tuple(b - a for a, b in itertools.pairwise(starts))
+            progress(Snapshot(stats(graph), queue, graph.expanded, levels))
 
         names = {p.name for p in properties}
         recorder = Recorder(scenario) if MISSION in names else None

@@ -1,5 +1,5 @@
 """Worst- and best-case times over every run that mission-completes is about, computed on the
-explored graph (spec/checking.md section 8): what no number of simulations can give.
+explored graph (spec/checking.md section 9): what no number of simulations can give.
 
 When mission-completes holds, the runs its verdict is about (those that end where ``able``
 holds) are exactly the runs that reach a state with every box at the wall, a *goal*: any
@@ -10,7 +10,7 @@ unless a cycle where ``able`` fails can still be left by a fault toward a goal; 
 go round it any number of times, and the worst case has no bound.
 
 The time from a help request to the joint push is measured per *episode* of a robot ``k`` on
-a box ``j`` (spec/checking.md section 8): from the tick ``k`` enters ``wait`` from outside the
+a box ``j`` (spec/checking.md section 9): from the tick ``k`` enters ``wait`` from outside the
 requester phases, while it stays there on ``push(j)``, to the first tick ``k`` and a partner
 push ``j`` together. While exploring, :class:`Recorder` keeps per state one small code per
 robot, read off the state alone; an episode is then a path in the subgraph of the states
@@ -33,7 +33,7 @@ from reference.scenario import Scenario
 
 MISSION = "mission-completes"
 
-# A robot's code in a state is 4 * box + one of these, or OUTSIDE (spec/checking.md 8).
+# A robot's code in a state is 4 * box + one of these, or OUTSIDE (spec/checking.md 9).
 ASKING = 0  # in a requester phase on push(box), the box not at the wall, no joint push now
 SHARED = 1  # in joint on push(box), pushing it with its partner: shared(S, box)
 WALL = 2  # just pushed box to the wall, it and one partner the only pushers
