@@ -35,7 +35,7 @@ from model_check.standard import SCENARIOS, checked
 from reference.errors import InputError
 from reference.formats.event_log import open_log
 from reference.formats.kind import ITF, file_kind
-from reference.model import MUTANTS
+from reference.model import MUTANTS, VARIANTS
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
 
@@ -85,9 +85,11 @@ def _identity(path: str) -> tuple[int, int] | str:
 
 
 # --- check ---------------------------------------------------------------------------------
-def check_properties(names: Sequence[str] | None, mutant: str | None) -> list[Property]:
-    """The properties named (default: the catalogue), once the mutant is known to exist."""
-    known_mutant(mutant)
+def check_properties(
+    names: Sequence[str] | None, mutant: str | None, variant: str | None
+) -> list[Property]:
+    """The properties named (default: the catalogue), once the rules are known to exist."""
+    known_rules(mutant, variant)
     names = names or [p.name for p in CATALOGUE]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown and unknown[0].endswith((".yaml", ".yml")):  # --property takes every name after it
@@ -104,6 +106,24 @@ def known_mutant(mutant: str | None) -> None:
     """Refuse a ``--mutant`` that names no mutant (``check`` and ``promela``)."""
     if mutant is not None and mutant not in MUTANTS:
         raise unknown_name("--mutant", mutant, MUTANTS, "check --list-mutants")
+
+
+def known_rules(mutant: str | None, variant: str | None) -> None:
+    """Refuse a ``--mutant`` or ``--variant`` that names none, and a mutant of any variant but
+    the model (spec/variants.md section 4): a mutant breaks one rule of the model."""
+    known_mutant(mutant)
+    if variant is not None and variant not in VARIANTS:
+        raise unknown_name("--variant", variant, VARIANTS, "check --list-variants")
+    if mutant is not None and variant not in (None, "help"):
+        raise UsageError(
+            f"--mutant {mutant} --variant {variant}: expected one of the two: a mutant breaks"
+            " a rule of the model (variant help), not of another variant"
+        )
+
+
+def with_rules(scenario: Scenario, mutant: str | None, variant: str | None) -> Scenario:
+    """``scenario`` running the mutant or the variant named (neither: the model)."""
+    return dataclasses.replace(scenario, mutant=mutant or "", variant=variant or "help")
 
 
 def unknown_name(flag: str, name: str, known: Iterable[str], listing: str) -> UsageError:
@@ -127,12 +147,12 @@ def left_out() -> list[str]:
     return sorted(p.stem for p in SCENARIOS.glob("*.yaml") if p.stem not in checked())
 
 
-def load_scenarios(files: Sequence[str], mutant: str | None) -> list[tuple[str, Scenario]]:
-    """Every scenario, loaded before any runs, with the mutant; each scenario once, since
-    their counterexamples would overwrite each other."""
-    loaded = [load_scenario(f) for f in files]
-    if mutant:
-        loaded = [dataclasses.replace(s, mutant=mutant) for s in loaded]
+def load_scenarios(
+    files: Sequence[str], mutant: str | None, variant: str | None = None
+) -> list[tuple[str, Scenario]]:
+    """Every scenario, loaded before any runs, with the mutant or variant; each scenario once,
+    since their counterexamples would overwrite each other."""
+    loaded = [with_rules(load_scenario(f), mutant, variant) for f in files]
     named: dict[str, str] = {}
     for file, scenario in zip(files, loaded, strict=True):
         if scenario.name in named:

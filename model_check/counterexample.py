@@ -32,6 +32,7 @@ from reference.formats.strict_json import strict_json
 from reference.io import read_input, write_text
 from reference.model import (
     MUTANTS,
+    VARIANTS,
     Choice,
     Message,
     State,
@@ -80,7 +81,7 @@ class TraceError(InputError):
 
 
 def trace_path(folder: Path, scenario: Scenario, prop: str) -> Path:
-    suffix = f".{scenario.mutant}" if scenario.mutant else ""
+    suffix = f".{scenario.rules_name}" if scenario.rules_name else ""
     return folder / f"{scenario.name}.{prop}{suffix}.itf.json"
 
 
@@ -200,9 +201,7 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
                 "#meta.scenario-file: expected the scenario of the trace (or give --scenario),"
                 " found nothing: the field is missing"
             )
-        mutant = _meta_text(trace, "mutant") or ""
-        if mutant not in MUTANTS and mutant:
-            raise Invalid(f"#meta.mutant: expected a known mutant, found {quote(mutant)}")
+        mutant, variant = trace_rules(trace)
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
     found = scenario_file if scenario_file is not None else locate(source, path)
@@ -220,7 +219,24 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
         scenario = load_scenario(found)
     except ScenarioError as e:
         raise TraceError(f"{path}: its scenario does not load: {e}") from None
-    return dataclasses.replace(scenario, mutant=mutant), trace
+    return dataclasses.replace(scenario, mutant=mutant, variant=variant), trace
+
+
+def trace_rules(trace: dict[str, Any]) -> tuple[str, str]:
+    """The mutant ("" for none) and the variant a trace's ``#meta`` names (spec/trace-format.md
+    section 1); :class:`Invalid` for a name that is neither, or for both at once."""
+    mutant = _meta_text(trace, "mutant") or ""
+    if mutant not in MUTANTS and mutant:
+        raise Invalid(f"#meta.mutant: expected a known mutant, found {quote(mutant)}")
+    variant = _meta_text(trace, "variant") or "help"
+    if variant not in VARIANTS:
+        known = ", ".join(VARIANTS)
+        raise Invalid(f"#meta.variant: expected a variant ({known}), found {quote(variant)}")
+    if mutant and variant != "help":
+        raise Invalid(
+            f"#meta.variant: expected help with #meta.mutant {mutant}, found {quote(variant)}"
+        )
+    return mutant, variant
 
 
 MAX_TRACE_BYTES = 256 * 2**20

@@ -15,7 +15,7 @@ from model_check.culprits import breach, describe
 from model_check.engine import Reach, Stats, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
-from reference.model import MUTANTS, Choice
+from reference.model import MUTANTS, VARIANTS, Choice
 
 
 # --- check ---------------------------------------------------------------------------------
@@ -31,6 +31,12 @@ def mutants() -> list[str]:
         *((n, m.summary) for n, m in MUTANTS.items()),
     ]
     return [f"{name:22} {summary}" for name, summary in rows]
+
+
+def variants() -> list[str]:
+    rows = [("variant", "the model it is (spec/variants.md)")]
+    rows += [(n, v.summary) for n, v in VARIANTS.items()]
+    return [f"{name:10} {summary}" for name, summary in rows]
 
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:
@@ -49,7 +55,8 @@ def progress(stats: Stats, queue: int) -> str:
 
 
 def _title(report: CheckReport) -> str:
-    return f"{report.scenario.name}{' [' + report.mutant + ']' if report.mutant else ''}"
+    rules = report.scenario.rules_name
+    return f"{report.scenario.name}{' [' + rules + ']' if rules else ''}"
 
 
 MARKS = {
@@ -233,6 +240,7 @@ def _row(report: CheckReport, j: Judged) -> dict[str, object]:
     row: dict[str, object] = {
         "scenario": report.scenario.name,
         "mutant": report.mutant,
+        "variant": report.scenario.variant,
         "property": v.prop.name,
         "kind": v.prop.kind,
         "verdict": v.status,

@@ -111,6 +111,11 @@ class Scenario:
     mutant: str = ""  # a named mutant of the rules (reference.model.MUTANTS); "" is none
     variant: str = "help"  # the model compared (reference.model.VARIANTS); "help" is the paper's
 
+    @property
+    def rules_name(self) -> str:
+        """The mutant or variant run, as labels and file names name it; "" for the model."""
+        return self.mutant or ("" if self.variant == "help" else self.variant)
+
     # Cached: the model reads them a few times per robot per tick.
     @functools.cached_property
     def n(self) -> int:

@@ -3,7 +3,7 @@
 The install compiles the package ``reference/model/`` with mypyc; the explorer, the oracle and
 the simulator then run the extension. Compiling must change no result, so these tests run the
 source beside the extension and ask both the same questions: every choice of a state and
-every successor, for drawn scenarios (mutants included), drawn runs and the oracle's
+every successor, for drawn scenarios (mutants and variants included), drawn runs and the oracle's
 filtered choices. And the extension is used only while it was built from the sources beside
 it, every one of them (``reference/compiled.py``).
 """
@@ -47,7 +47,9 @@ def test_compiled_and_source_step_alike(data: st.DataObject) -> None:
     """Same choices in the same order and same successors, along drawn runs."""
     source = _source()
     sc: Scenario = data.draw(scenarios())
-    sc = dataclasses.replace(sc, mutant=data.draw(st.sampled_from(["", *model.MUTANTS])))
+    rules = [("", v) for v in model.VARIANTS] + [(m, "help") for m in model.MUTANTS]
+    mutant, variant = data.draw(st.sampled_from(rules))
+    sc = dataclasses.replace(sc, mutant=mutant, variant=variant)
     states = [model.initial(sc)] + [s for _, s in data.draw(runs(sc, max_ticks=20))]
     assert source.initial(sc) == states[0]
     for s in states:

@@ -23,8 +23,8 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "(exhaustively; 'vacuous' when what it is about never happens), violated (with a "
         "shortest counterexample written to --out), unknown (which bound was hit, and how far "
         "the search got), or n/a (why the scenario breaks its assumption).",
-        usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]] [--mutant NAME]"
-        " [options]",
+        usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]]"
+        " [--mutant NAME | --variant NAME] [options]",
         epilog=epilog(
             [
                 (0, "every property holds, is n/a or has no witness"),
@@ -35,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
                 ),
                 (2, "a bound was hit (spec/checking.md section 2), or bad input"),
             ],
-            "check --mutant no-help",
+            "check --variant replace spec/scenarios/two-robots-one-heavy.yaml",
             "check spec/scenarios/two-robots-one-heavy.yaml --property mission-completes"
             " no-deadlock",
         ),
@@ -55,7 +55,12 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help="check only these properties (default: all of --list-properties); names after"
         " one --property, or one each, alike",
     )
-    chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
+    chk.add_argument("--mutant", metavar="NAME", help="check a named mutant of the rules")
+    chk.add_argument(
+        "--variant",
+        metavar="NAME",
+        help="check a variant of the model (default help, the model; --list-variants)",
+    )
     chk.add_argument("--json", action="store_true", help="print the verdicts as JSON, not as text")
     chk.add_argument(
         "--strict",
@@ -97,6 +102,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     )
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+    chk.add_argument("--list-variants", action="store_true", help="print the variants")
     spin_cli.add_engine_argument(chk)
 
 
@@ -107,11 +113,14 @@ def run(args: argparse.Namespace) -> int:
     if args.list_mutants:
         _show(render.mutants())
         return 0
-    props = commands.check_properties(args.property, args.mutant)
+    if args.list_variants:
+        _show(render.variants())
+        return 0
+    props = commands.check_properties(args.property, args.mutant, args.variant)
     files = commands.check_files(args.scenario)
     if not args.scenario and not args.json:
         _show(render.standard_set(len(files), commands.left_out()))
-    scenarios = commands.load_scenarios(files, args.mutant)
+    scenarios = commands.load_scenarios(files, args.mutant, args.variant)
     if args.graph is not None:
         commands.graph_file(args.graph, scenarios, args.engine)
     out = commands.prepare_out(args.out, scenarios, props)

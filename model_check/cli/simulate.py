@@ -7,7 +7,7 @@ import collections
 from collections.abc import Iterator
 from pathlib import Path
 
-from model_check import commands, counterexample
+from model_check import commands, counterexample, render
 from model_check.cli.arguments import Parser, epilog, natural, positive
 from model_check.commands import UsageError
 from model_check.counterexample import portable
@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
                 (1, "it did not complete within the tick budget"),
                 (2, "bad input (a scenario, a flag, an output path)"),
             ],
-            "simulate spec/scenarios/two-robots-one-heavy.yaml --seed 7",
+            "simulate spec/scenarios/three-robots-partial-fault.yaml --variant replace --seed 7",
             "simulate --quiet --out run.itf.json --log run.jsonl",
         ),
     )
@@ -51,10 +51,20 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     sim.add_argument("--out", help="write the trace here as ITF JSON (.itf.json)")
     sim.add_argument("--log", help="write the run here as an event log (JSON Lines, .jsonl)")
     sim.add_argument("--quiet", action="store_true", help="print only the outcome")
+    sim.add_argument(
+        "--variant",
+        metavar="NAME",
+        help="run a variant of the model (default help, the model; spec/variants.md)",
+    )
+    sim.add_argument("--list-variants", action="store_true", help="print the variants")
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
+    if args.list_variants:
+        print("\n".join(render.variants()))
+        return 0
+    commands.known_rules(None, args.variant)
+    scenario = commands.with_rules(load_scenario(args.scenario), None, args.variant)
     commands.simulate_outputs(args.scenario, args.out, args.log)
     ticks = args.ticks or scenario.simulation.ticks
     final = initial(scenario)
@@ -73,7 +83,10 @@ def run(args: argparse.Namespace) -> int:
             log_out = Output(args.log, event_log.MAX_LOG_BYTES)
             outputs.append(log_out)
             log_out.write(dumps(header(scenario, COMPLETABLE, (), source)))
-        print(f"scenario {scenario.name} ({scenario.source}), seed {args.seed}, {ticks} ticks")
+        rules = f" [{scenario.rules_name}]" if scenario.rules_name else ""
+        print(
+            f"scenario {scenario.name}{rules} ({scenario.source}), seed {args.seed}, {ticks} ticks"
+        )
 
         def played() -> Iterator[tuple[Choice, State]]:
             nonlocal final, taken

@@ -25,6 +25,7 @@ from reference.model import (
     Message,
     RobotState,
     SensoryFeedback,
+    rules_of,
     search_window,
     slot_name,
     slot_task,
@@ -234,7 +235,8 @@ def _periodic(sc: Scenario, i: int, before: RobotState, after: RobotState, msg: 
     ):
         return False
     box, k = slot_task(sc, before.behaviour)
-    return msg == periodic_message(i, after.phase, box, k, after.rtype, after.partner)
+    rules = rules_of(sc)
+    return msg == periodic_message(rules, i, after.phase, box, k, after.rtype, after.partner)
 
 
 def _why_slot(
@@ -272,6 +274,11 @@ def _why_slot(
                 f"sensory feedback 0: another robot's help request for {sc.boxes[box].name} "
                 f"was heard within tau (D4)"
             )
+        elif why.sensory_feedback == SensoryFeedback.CLAIMED:
+            out.append(
+                f"sensory feedback 0: another robot was heard on {sc.boxes[box].name}, and the"
+                " rules run do not reallocate a task (D37)"
+            )
         elif why.sensory_feedback == SensoryFeedback.NOT_REQUESTED:
             tau = sc.robots[robot].params.tau
             out.append(
@@ -297,6 +304,11 @@ def _why_slot(
     if f.impatience_reset == 0:
         if why.impatience_reset == ImpatienceReset.NEW_EPISODE:
             out.append(f"impatience reset 0: a new robot was heard on {sc.boxes[box].name} (D9)")
+        elif why.impatience_reset == ImpatienceReset.FIRST_HEARING:
+            out.append(
+                f"impatience reset 0: a teammate was heard on {sc.boxes[box].name} for the"
+                " first time (Parker's one-shot reset, D35)"
+            )
         else:  # IN_FORCE
             since = t - after.reset_age[pair]
             who = _acceptance_heard(sc, cand, robot, box, k, since)
@@ -310,7 +322,8 @@ def _why_slot(
         if why.acquiescence == Acquiescence.GIVES_UP:
             out.append(f"acquiescence 0: active {r.active_age + 1} ticks > lambda = {p.lam}")
         else:  # YIELDS
-            out.append(f"acquiescence 0: it yields to a lower id on the task after psi = {p.psi}")
+            who = "a lower id" if rules_of(sc).yield_to_lower_id else "another robot"
+            out.append(f"acquiescence 0: it yields to {who} on the task after psi = {p.psi}")
     if f.motivation >= theta and after.behaviour != slot and r.behaviour != slot:
         out.append(
             f"motivation reached theta but {name} activated "

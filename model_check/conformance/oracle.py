@@ -15,6 +15,7 @@ the :class:`ConformVerdict`.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from bisect import bisect_left, bisect_right
 from collections import Counter
@@ -29,7 +30,7 @@ from model_check.conformance.explain import (
     reasons,
 )
 from model_check.conformance.tally import Failure, Tally, judge
-from model_check.counterexample import confirm, read_trace
+from model_check.counterexample import TraceError, confirm, read_trace, trace_rules
 from model_check.engine import Bounds, rss_mib
 from reference.errors import HelpAllianceError, Invalid, LogError, quote
 from reference.formats.event_log import (
@@ -517,7 +518,9 @@ def _may_match(
 
 def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds()) -> ConformVerdict:
     """Judge a log (spec/conformance.md section 2): a :class:`Log` read whole, or one being
-    read, line by line as it is judged, within the bounds (``LogError`` on a bad line)."""
+    read, line by line as it is judged, within the bounds (``LogError`` on a bad line), under
+    the variant its header names (spec/event-log.md section 1.1)."""
+    scenario = dataclasses.replace(scenario, variant=log.variant)
     oracle = Oracle(scenario, log.complete, log.gaps, bounds)
     try:
         for line in log.lines if isinstance(log, Log) else log:
@@ -533,9 +536,14 @@ def conform(scenario: Scenario, log: Log | LogReader, bounds: Bounds = Bounds())
 
 
 def conform_trace(scenario: Scenario, path: str) -> ConformVerdict:
-    """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2)."""
+    """Judge an ITF trace: every state is shown, so this is a replay (spec/conformance.md 2),
+    under the variant its ``#meta`` names (spec/trace-format.md section 1)."""
     started = time.monotonic()
     trace = read_trace(path)
+    try:
+        scenario = dataclasses.replace(scenario, variant=trace_rules(trace)[1])
+    except Invalid as e:
+        raise TraceError(f"{path}: {e}") from None
     problems = confirm(scenario, trace, path)
     ticks = len(trace["states"]) - 1
     elapsed = time.monotonic() - started

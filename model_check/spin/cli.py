@@ -7,13 +7,12 @@ itself only names them.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 
 from model_check.bfs.check import PythonEngine
 from model_check.cli.arguments import epilog
-from model_check.commands import known_mutant
+from model_check.commands import known_rules, with_rules
 from model_check.engine import Engine
 from model_check.spin.engine import NO_MAX_STATES, SpinEngine
 from model_check.spin.generate import TwinError, render, renders
@@ -48,7 +47,7 @@ def engine_for(args: argparse.Namespace) -> Engine:
     tools()
     if args.max_states is not None:
         raise NO_MAX_STATES
-    renders(args.mutant or "")
+    renders(args.mutant or "", args.variant or "help")
     return SpinEngine(storage=args.spin_storage)
 
 
@@ -66,15 +65,17 @@ def add_promela_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore
         ),
     )
     pml.add_argument("scenario", help="scenario YAML")
-    pml.add_argument("--mutant", metavar="NAME", help="render a named variant of the rules")
+    pml.add_argument("--mutant", metavar="NAME", help="render a named mutant of the rules")
+    pml.add_argument(
+        "--variant", metavar="NAME", help="a variant of the model: the twin renders only help"
+    )
     pml.add_argument("--out", metavar="FILE.pml", help="write here (default: standard output)")
 
 
 def run_promela(args: argparse.Namespace) -> int:
-    known_mutant(args.mutant)
-    scenario = load_scenario(args.scenario)
-    if args.mutant:
-        scenario = dataclasses.replace(scenario, mutant=args.mutant)
+    known_rules(args.mutant, args.variant)
+    renders(args.mutant or "", args.variant or "help")  # before the scenario is read
+    scenario = with_rules(load_scenario(args.scenario), args.mutant, args.variant)
     text = render(scenario).text
     if args.out is None:
         sys.stdout.write(text)
@@ -84,6 +85,6 @@ def run_promela(args: argparse.Namespace) -> int:
     Path(args.out).write_text(text, encoding="utf-8")
     print(
         f"promela: {args.out} (scenario {scenario.name}"
-        f"{' [' + args.mutant + ']' if args.mutant else ''})"
+        f"{' [' + scenario.rules_name + ']' if scenario.rules_name else ''})"
     )
     return 0

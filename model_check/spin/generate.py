@@ -105,8 +105,14 @@ class Twin:
     accepting: dict[int, tuple[str, int]]  # line of each accepting loop: (property, instance)
 
 
-def renders(mutant: str) -> None:
-    """:class:`TwinError` for a mutant the twin does not render."""
+def renders(mutant: str, variant: str = "help") -> None:
+    """:class:`TwinError` for a mutant or a variant the twin does not render: it renders the
+    model (the variant help) and its mutants (spec/spin.md section 1)."""
+    if variant != "help":
+        raise TwinError(
+            f"--variant {variant}: the Promela twin renders only the model (variant help) and"
+            " its mutants (--engine python checks every variant)"
+        )
     if mutant in UNSUPPORTED_MUTANTS:
         raise TwinError(
             f"--mutant {mutant}: the Promela twin does not render it:"
@@ -116,7 +122,7 @@ def renders(mutant: str) -> None:
 
 def render(scenario: Scenario) -> Twin:
     """The Promela model of ``scenario`` (with its mutant), or :class:`TwinError`."""
-    renders(scenario.mutant)
+    renders(scenario.mutant, scenario.variant)
     defines, capacity, max_sent = _defines(scenario)
     template = importlib.resources.files(__package__).joinpath(TEMPLATE).read_text("utf-8")
     header = (
@@ -494,7 +500,7 @@ def parse_state(scenario: Scenario, line: str) -> State:
     for _ in range(n):  # behaviour .. rtype, then the tuples, in RobotState's order
         head: list[object] = list(take(8))
         tuples = [take(k) for k in (slots, m, slots, slots, slots, pairs, pairs, pairs, pairs)]
-        robots.append(RobotState._make(head + tuples))
+        robots.append(RobotState._make([*head, *tuples, ()]))  # heard: empty, as for the model
     remaining, strength, alive = take(m), take(n), take(n)
     fired = take(len(scenario.faults))
     copies = []

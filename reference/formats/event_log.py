@@ -19,7 +19,7 @@ from typing import Any, BinaryIO
 from reference.errors import Invalid, LogError, quote
 from reference.formats.strict_json import strict_json
 from reference.io import cannot_read, open_input, too_large
-from reference.model import JOINTLY, MESSAGE_KINDS, NONE, Message, help_slot, slot_task
+from reference.model import JOINTLY, MESSAGE_KINDS, NONE, VARIANTS, Message, help_slot, slot_task
 from reference.observe import Event
 from reference.scenario import REQUEST_TYPES, Scenario
 
@@ -102,6 +102,7 @@ def header(
         "format": FORMAT,
         "version": VERSION,
         "scenario": scenario.name,
+        **({"variant": scenario.variant} if scenario.variant != "help" else {}),
         "complete": list(complete),
         "gaps": [list(g) for g in gaps],
         "source": source,
@@ -132,6 +133,7 @@ class Log:
     lines: tuple[Line, ...]
     end: int
     end_line: int
+    variant: str = "help"
 
 
 _BEHAVIOUR = {"task": "task", "box": "id", "requester": "id?"}
@@ -165,6 +167,7 @@ _FIELDS: dict[str, dict[str, str]] = {
         "format": "format",
         "version": "version",
         "scenario": "text",
+        "variant": "text?",
         "complete": "complete",
         "gaps": "gaps?",
         "source": "text?",
@@ -367,7 +370,9 @@ class Reader:
         box = self.box(obj["box"], "box")
         return tick, Event(kind, box=box, value=whole_number(obj["remaining"], "remaining", 0))
 
-    def header(self, obj: dict[str, Any]) -> tuple[frozenset[str], tuple[tuple[int, int], ...]]:
+    def header(
+        self, obj: dict[str, Any]
+    ) -> tuple[frozenset[str], tuple[tuple[int, int], ...], str]:
         self.fields(obj, _FIELDS["header"], "header")
         if obj["format"] != FORMAT:
             raise Invalid(f"format: expected {FORMAT!r}, found {quote(obj['format'], json=True)}")
@@ -380,7 +385,11 @@ class Reader:
             )
         if "source" in obj and not isinstance(obj["source"], str):
             raise Invalid(f"source: expected text, found {quote(obj['source'], json=True)}")
-        return complete_kinds(obj["complete"]), gap_ranges(obj.get("gaps", []))
+        variant = obj.get("variant", "help")
+        if not isinstance(variant, str) or variant not in VARIANTS:
+            known = ", ".join(VARIANTS)
+            raise Invalid(f"variant: expected one of {known}, found {quote(variant, json=True)}")
+        return complete_kinds(obj["complete"]), gap_ranges(obj.get("gaps", [])), variant
 
 
 class LogReader:
@@ -411,7 +420,7 @@ class LogReader:
         try:
             if obj["kind"] != "header":
                 raise Invalid(f"expected the header line first, found a {obj['kind']!r} line")
-            self.complete, self.gaps = self._reader.header(obj)
+            self.complete, self.gaps, self.variant = self._reader.header(obj)
         except Invalid as e:
             raise LogError(f"{source}:1: {e}") from None
 
@@ -447,6 +456,7 @@ class LogReader:
             lines,
             self.end,
             self.end_line,
+            self.variant,
         )
 
     def _line(self, number: int, obj: dict[str, Any], last_tick: int) -> Line | None:

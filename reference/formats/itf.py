@@ -33,9 +33,10 @@ FORMAT_DESCRIPTION = "https://apalache-mc.org/docs/adr/015adr-trace.html"
 VARS = ["tick", "robots", "boxes", "channel", "losses_left", "fired", "clock"]
 
 _ROBOT_FIELDS = RobotState._fields
+_REMEMBERED = "heard"
+"""The robot field written only under rules that keep it (spec/trace-format.md section 2)."""
 _LABELS = ("doing", "phase_name")
 """Robot fields derived for a reader: allowed in a trace, never read back."""
-_RECORD_FIELDS = ("alive", "strength", *_ROBOT_FIELDS)
 _COPY_FIELDS = ("receiver", "kind", "sender", "box", "a", "b", "age")
 
 
@@ -50,7 +51,8 @@ def state_to_itf(scenario: Scenario, state: State, tick: int) -> dict[str, Any]:
         }
         for name in _ROBOT_FIELDS:
             value = getattr(r, name)
-            rec[name] = list(value) if isinstance(value, tuple) else value
+            if name != _REMEMBERED or value:
+                rec[name] = list(value) if isinstance(value, tuple) else value
         robots[scenario.robots[i].name] = rec
     boxes = {b.name: {"remaining": state.remaining[j]} for j, b in enumerate(scenario.boxes)}
     channel = [
@@ -87,14 +89,18 @@ def state_from_itf(scenario: Scenario, value: object, where: str = "state") -> S
     robots, alive, strength = [], [], []
     for i, name in enumerate(names):
         at = f"{where}.robots.{name}"
-        robot = expect_record(records[name], at, _RECORD_FIELDS, "a robot record", _LABELS)
+        own = shape.robots[i]
+        written = [f for f in _ROBOT_FIELDS if f != _REMEMBERED or own.heard]
+        robot = expect_record(
+            records[name], at, ("alive", "strength", *written), "a robot record", _LABELS
+        )
         if not isinstance(robot["alive"], bool):
             raise Invalid(f"{at}.alive: expected true or false, found {quote(robot['alive'])}")
         alive.append(int(robot["alive"]))
         strength.append(_integer(robot["strength"], f"{at}.strength"))
         fields: dict[str, Any] = {}
-        for field in _ROBOT_FIELDS:
-            model = getattr(shape.robots[i], field)
+        for field in written:
+            model = getattr(own, field)
             fields[field] = (
                 _integers(robot[field], f"{at}.{field}", len(model))
                 if isinstance(model, tuple)
@@ -207,6 +213,8 @@ def trace_to_itf(
             "format-description": FORMAT_DESCRIPTION,
             "source": source,
             "scenario": scenario.name,
+            # The model is every trace's without a word; another variant is named.
+            **({"variant": scenario.variant} if scenario.variant != "help" else {}),
         },
         "vars": VARS,
         "states": states(),

@@ -41,6 +41,7 @@ class SensoryFeedback:
     NOT_REQUESTED: Final = 7  # 0: help(j, k), no request of k for j heard within tau (D5)
     OTHER_PARTNER: Final = 8  # 0: help(j, k), k's latest request names another partner (D11)
     LOWER_ID_ASKS: Final = 9  # 0: help(j, k), a lower id than k asks for help with j (D26)
+    CLAIMED: Final = 10  # 0: push(j), another robot was heard on j once, without reallocation (D37)
 
 
 class ActivitySuppression:
@@ -63,6 +64,8 @@ class ImpatienceReset:
     OVER: Final = 3  # 1: help(j, k), no acceptance for (j, k) within reset_period
     NEW_EPISODE: Final = 4  # 0: push(j), a new episode of another robot heard in this tick
     IN_FORCE: Final = 5  # 0: help(j, k), an acceptance for (j, k) within reset_period
+    NOT_FIRST_HEARING: Final = 6  # 1: push(j), one-shot: no teammate heard on j for the first time
+    FIRST_HEARING: Final = 7  # 0: push(j), one-shot: a teammate heard on j for the first time (D35)
 
 
 class HelpRequest:
@@ -79,7 +82,7 @@ class Acquiescence:
     INACTIVE: Final = 0  # 1: only the active slot acquiesces
     STAYS: Final = 1  # 1: active, neither past lambda nor yielding
     GIVES_UP: Final = 2  # 0: active for more than lambda
-    YIELDS: Final = 3  # 0: active for more than psi while a lower id is on the task
+    YIELDS: Final = 3  # 0: active for more than psi while a lower id (any id, D36) is on the task
 
 
 class Reasons(NamedTuple):
@@ -137,6 +140,8 @@ def sensory_feedback(u: Update, box: int, k: int, pair: int, active: bool) -> tu
             return 1, SensoryFeedback.ACTIVE
         if requested(u, box, u.n):
             return 0, SensoryFeedback.HELP_ASKED
+        if not u.rules.reallocation and claimed(u, box):
+            return 0, SensoryFeedback.CLAIMED
         return 1, SensoryFeedback.REQUIRED
     if not u.rules.help:
         return 0, SensoryFeedback.NO_HELP
@@ -173,12 +178,17 @@ def activity_suppression(u: Update, box: int, k: int, active: bool) -> tuple[int
 
 
 def impatience_reset(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[int, int]:
-    """Section 3.4 (D9): Parker's reset at the first hearing of a new episode on push(j); for
-    help(j, k), reset_period ticks after an acceptance for (j, k) is heard."""
+    """Section 3.4 (D9): on push(j), a reset at the first hearing of each new episode (once
+    per teammate and task, Parker's one-shot reset, under D35); for help(j, k),
+    reset_period ticks after an acceptance for (j, k) is heard."""
     if active:
         return 1, ImpatienceReset.ACTIVE
     if not u.rules.impatience_reset:
         return 1, ImpatienceReset.SWITCHED_OFF
+    if k == NONE and not u.rules.reset_every_episode:
+        if u.first_heard[s]:
+            return 0, ImpatienceReset.FIRST_HEARING
+        return 1, ImpatienceReset.NOT_FIRST_HEARING
     if k == NONE:
         if u.new_episode[s]:
             return 0, ImpatienceReset.NEW_EPISODE
@@ -199,15 +209,17 @@ def help_request(u: Update, k: int, pair: int) -> tuple[int, int]:
 
 def acquiescence(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[int, int]:
     """Section 3.6 (D10, D26): the active slot gives up after lambda, and yields after psi to
-    a lower id heard on the task (a helper never while the request names it as partner)."""
+    a lower id heard on the task (any id under D36; a helper never while the request names
+    it as partner)."""
     if not active:
         return 1, Acquiescence.INACTIVE
     if u.active_age > u.lam and u.rules.give_up:
         return 0, Acquiescence.GIVES_UP
     if (
-        u.active_age > u.psi
+        u.rules.yields
+        and u.active_age > u.psi
         and u.by[s] != NONE
-        and u.by[s] < u.i
+        and (u.by[s] < u.i or not u.rules.yield_to_lower_id)
         and u.age[s] < u.tau
         and (k == NONE or u.req_partner[pair] != u.i)
     ):
@@ -219,6 +231,11 @@ def requested(u: Update, box: int, below: int) -> bool:
     """Another robot's help request for ``box`` from an id below ``below`` (``n``: any) was
     heard within tau (D4, D26)."""
     return any(u.req_age[box * u.n + k] < u.tau for k in range(below) if k != u.i)
+
+
+def claimed(u: Update, box: int) -> bool:
+    """Another robot was ever heard on push(``box``) (D37)."""
+    return any(u.heard[box * u.n + k] for k in range(u.n) if k != u.i)
 
 
 # --- 3d. Equation (1) ----------------------------------------------------------------------------

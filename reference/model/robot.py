@@ -93,7 +93,11 @@ def ageing(u: Update) -> None:
 # --- 3b. Hearing ---------------------------------------------------------------------------------
 def hear(u: Update, slot: int, x: int) -> None:
     """3b ``hear(s, x)`` (D7): keep the lowest-id robot heard on the task; a new one starts an
-    episode. (A robot silent for tau was forgotten in 3a, so ``by == NONE`` covers it.)"""
+    episode. (A robot silent for tau was forgotten in 3a, so ``by == NONE`` covers it.) Under
+    rules that remember, x's first hearing on a push task ever is marked (D35, D37)."""
+    if u.heard and slot < u.scenario.m and not u.heard[slot * u.n + x]:
+        u.heard[slot * u.n + x] = 1
+        u.first_heard[slot] = True
     if u.by[slot] == NONE or x < u.by[slot]:
         u.by[slot], u.age[slot], u.tenure[slot] = x, 0, 0
         u.new_episode[slot] = True
@@ -270,9 +274,8 @@ def handshake_progress(u: Update) -> None:
     elif u.found and u.phase == P_H_SEARCH:
         u.phase, u.send_age = P_H_READY, 0
         u.sent.append(Message(PREPARED, u.i, box, k))
-    requester = u.phase in REQUESTER_PHASES
-    period = u.request_period if requester else u.broadcast_period
-    periodic = periodic_message(u.i, u.phase, box, k, u.record.rtype, u.partner)
+    period = u.request_period if requesting(u.rules, u.phase) else u.broadcast_period
+    periodic = periodic_message(u.rules, u.i, u.phase, box, k, u.record.rtype, u.partner)
     if any(msg.kind == periodic.kind for msg in u.sent):
         u.send_age = 0
     elif u.send_age >= period:
@@ -281,9 +284,18 @@ def handshake_progress(u: Update) -> None:
             u.sent.append(periodic)
 
 
-def periodic_message(i: int, phase: int, box: int, k: int, rtype: int, partner: int) -> Message:
-    """The message an active robot re-broadcasts every period in each phase (D13, D28)."""
-    if phase in REQUESTER_PHASES:
+def requesting(rules: Rules, phase: int) -> bool:
+    """Whether a robot in ``phase`` re-broadcasts a help request: in the requester phases,
+    unless the rules have it declare its task there instead (D13, D34)."""
+    return phase in REQUESTER_PHASES and rules.wait_requests
+
+
+def periodic_message(
+    rules: Rules, i: int, phase: int, box: int, k: int, rtype: int, partner: int
+) -> Message:
+    """The message an active robot re-broadcasts every period in each phase (D13, D28); a
+    robot in a requester phase that does not request declares its task (D34)."""
+    if requesting(rules, phase):
         return Message(REQUEST, i, box, rtype, partner)
     if phase == P_H_READY:
         return Message(PREPARED, i, box, k)
@@ -316,4 +328,5 @@ def write_back(u: Update, outbox: list[Message]) -> RobotState:
         req_partner=tuple(u.req_partner),
         req_type=tuple(u.req_type),
         reset_age=tuple(u.reset_age),
+        heard=tuple(u.heard),
     )

@@ -11,7 +11,7 @@ from typing import Final, NamedTuple, final
 
 from reference.scenario import HEAVY, Params, Scenario
 
-from .rules import Rules
+from .rules import Rules, remembers, rules_of
 
 # --- messages: Asama's seven procedures (spec/handshake.md section 1) -------------------------
 READY: Final = 0
@@ -111,6 +111,9 @@ class RobotState(NamedTuple):
     req_partner: tuple[int, ...]  # per pair: the partner named by k's latest request
     req_type: tuple[int, ...]  # per pair: the type of k's latest request
     reset_age: tuple[int, ...]  # per pair: ticks since an acceptance for (j, k) was heard
+    # per pair (j, k): 1 once k was heard on push(j); empty unless the rules read it
+    # (rules.remembers: Parker's one-shot reset, static allocation; spec/variants.md 1)
+    heard: tuple[int, ...] = ()
 
 
 class State(NamedTuple):
@@ -249,6 +252,7 @@ def blank_robot(scenario: Scenario, i: int) -> RobotState:
         req_partner=(NONE,) * pairs,
         req_type=(HEAVY,) * pairs,
         reset_age=(p.reset_period,) * pairs,
+        heard=(0,) * pairs if remembers(rules_of(scenario)) else (),
     )
 
 
@@ -333,8 +337,10 @@ class Update:
         self.req_partner = list(record.req_partner)
         self.req_type = list(record.req_type)
         self.reset_age = list(record.reset_age)
+        self.heard = list(record.heard)
         # the tick's own (spec/model.md section 3, step 3a)
         self.new_episode = [False] * len(record.by)
+        self.first_heard = [False] * scenario.m  # per push slot: a teammate heard on it anew
         self.sent: list[Message] = []
         self.own_box = (
             slot_task(scenario, record.behaviour)[0] if record.behaviour != IDLE else NONE
