@@ -7,6 +7,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -14,7 +15,7 @@ from hypothesis import strategies as st
 from model_check.bfs.check import HOLDS, VIOLATED, check
 from model_check.counterexample import load_trace
 from model_check.properties import BY_NAME, CATALOGUE
-from model_check.standard import SCENARIOS
+from model_check.standard import ROOT, SCENARIOS
 from reference.formats import event_log
 from reference.model import (
     DECLARE,
@@ -256,6 +257,7 @@ def test_static_never_takes_over_a_box_heard() -> None:
 
 # --- selection, traces and logs (spec/variants.md section 4) --------------------------------
 HEAVY = str(SCENARIOS / "two-robots-one-heavy.yaml")
+SCHEMA = json.loads((ROOT / "spec" / "event-log.schema.json").read_text())
 
 
 def test_check_a_variant_writes_its_counterexample_and_replays_it(tmp_path: Path) -> None:
@@ -300,6 +302,9 @@ def test_conform_judges_a_log_under_the_variant_it_names(tmp_path: Path) -> None
     assert r.returncode == 1, r.stderr
     header = json.loads(log.read_text().splitlines()[0])
     assert header["variant"] == "replace"
+    jsonschema.validate(header, SCHEMA)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({**header, "variant": "replac"}, SCHEMA)
     assert cli("conform", HEAVY, str(log)).returncode == 0
     lines = log.read_text().splitlines()
     del header["variant"]
