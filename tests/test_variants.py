@@ -99,7 +99,7 @@ def test_the_model_keeps_no_memory_of_teammates() -> None:
 def test_replace_and_static_cannot_share_a_heavy_box(name: str) -> None:
     """spec/variants.md sections 2 and 3, "What to expect": without help, no heavy box is
     ever pushed by two, and the mission does not complete; the model completes every one.
-    On three-robots-partial-fault (no heavy box) replace fails by the lockstep lasso of D36,
+    On three-robots-partial-fault (no heavy box) replace fails by the lockstep lasso of D37,
     static because the weakened robot stops."""
     model = _verdicts(name, "help")
     assert model["mission-completes"] == HOLDS
@@ -154,7 +154,7 @@ PICKS = st.lists(st.integers(0, 50), min_size=1, max_size=40)
 @given(SCENARIOS_DRAWN, PICKS)
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_static_a_robot_leaves_its_task_only_at_the_wall(sc: Scenario, picks: list[int]) -> None:
-    """spec/variants.md section 3 (D37): under static, a live robot with strength left
+    """spec/variants.md section 3 (D38): under static, a live robot with strength left
     changes its behaviour only by selecting from idle, or by going idle when its box reached
     the wall; it never selects a box another robot was heard on; it sends no request."""
     sc = dataclasses.replace(sc, variant="static")
@@ -175,7 +175,7 @@ def test_static_a_robot_leaves_its_task_only_at_the_wall(sc: Scenario, picks: li
 @given(SCENARIOS_DRAWN, PICKS)
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_replace_sends_no_help_message(sc: Scenario, picks: list[int]) -> None:
-    """spec/variants.md section 2 (D34): under replace no help message is ever sent
+    """spec/variants.md section 2 (D35): under replace no help message is ever sent
     (request, accept, prepared, start), no help behaviour is active, and a robot in wait
     keeps its task, its periodic message a declaration of it."""
     sc = dataclasses.replace(sc, variant="replace")
@@ -187,7 +187,7 @@ def test_replace_sends_no_help_message(sc: Scenario, picks: list[int]) -> None:
 @given(SCENARIOS_DRAWN, PICKS)
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_replace_resets_once_per_teammate_and_task(sc: Scenario, picks: list[int]) -> None:
-    """spec/variants.md section 2 item 4 (D35): under replace a robot's reset of a push slot
+    """spec/variants.md section 2 item 4 (D36): under replace a robot's reset of a push slot
     fires only in a tick in which a teammate is heard on it for the first time, so at most
     once per teammate, and never for a reason of the model's (a new episode)."""
     sc = dataclasses.replace(sc, variant="replace")
@@ -211,7 +211,7 @@ def test_replace_resets_once_per_teammate_and_task(sc: Scenario, picks: list[int
 
 
 def test_replace_yields_to_a_higher_id() -> None:
-    """spec/variants.md section 2 item 5 (D36): r0 and r1 both take b0 and cannot move it
+    """spec/variants.md section 2 item 5 (D37): r0 and r1 both take b0 and cannot move it
     together (D2); under replace r0 yields to r1, a higher id, after psi; under the model it
     never yields to a higher id (D10)."""
     sc = make((1, 2), (Box("b0", 2, 8),))
@@ -231,7 +231,7 @@ def test_replace_yields_to_a_higher_id() -> None:
 
 
 def test_static_never_takes_over_a_box_heard() -> None:
-    """spec/variants.md section 3 item 2 (D37): r0 takes b0 first, cannot move it, and
+    """spec/variants.md section 3 item 2 (D38): r0 takes b0 first, cannot move it, and
     stops; r1, slower to select, heard r0 on b0, so b0 is not required of it (CLAIMED) and
     the box never moves. Under replace r1 takes it over and finishes it."""
     robots = (Robot("r0", 1), Robot("r1", 2, params=Params(theta=20)))

@@ -277,7 +277,7 @@ def _why_slot(
         elif why.sensory_feedback == SensoryFeedback.CLAIMED:
             out.append(
                 f"sensory feedback 0: another robot was heard on {sc.boxes[box].name}, and the"
-                " rules run do not reallocate a task (D37)"
+                " rules run do not reallocate a task (D38)"
             )
         elif why.sensory_feedback == SensoryFeedback.NOT_REQUESTED:
             tau = sc.robots[robot].params.tau
@@ -307,7 +307,7 @@ def _why_slot(
         elif why.impatience_reset == ImpatienceReset.FIRST_HEARING:
             out.append(
                 f"impatience reset 0: a teammate was heard on {sc.boxes[box].name} for the"
-                " first time (Parker's one-shot reset, D35)"
+                " first time (Parker's one-shot reset, D36)"
             )
         else:  # IN_FORCE
             since = t - after.reset_age[pair]

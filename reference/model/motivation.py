@@ -41,7 +41,7 @@ class SensoryFeedback:
     NOT_REQUESTED: Final = 7  # 0: help(j, k), no request of k for j heard within tau (D5)
     OTHER_PARTNER: Final = 8  # 0: help(j, k), k's latest request names another partner (D11)
     LOWER_ID_ASKS: Final = 9  # 0: help(j, k), a lower id than k asks for help with j (D26)
-    CLAIMED: Final = 10  # 0: push(j), another robot was heard on j once, without reallocation (D37)
+    CLAIMED: Final = 10  # 0: push(j), another robot was heard on j once, without reallocation (D38)
 
 
 class ActivitySuppression:
@@ -65,7 +65,7 @@ class ImpatienceReset:
     NEW_EPISODE: Final = 4  # 0: push(j), a new episode of another robot heard in this tick
     IN_FORCE: Final = 5  # 0: help(j, k), an acceptance for (j, k) within reset_period
     NOT_FIRST_HEARING: Final = 6  # 1: push(j), one-shot: no teammate heard on j for the first time
-    FIRST_HEARING: Final = 7  # 0: push(j), one-shot: a teammate heard on j for the first time (D35)
+    FIRST_HEARING: Final = 7  # 0: push(j), one-shot: a teammate heard on j for the first time (D36)
 
 
 class HelpRequest:
@@ -82,7 +82,7 @@ class Acquiescence:
     INACTIVE: Final = 0  # 1: only the active slot acquiesces
     STAYS: Final = 1  # 1: active, neither past lambda nor yielding
     GIVES_UP: Final = 2  # 0: active for more than lambda
-    YIELDS: Final = 3  # 0: active for more than psi while a lower id (any id, D36) is on the task
+    YIELDS: Final = 3  # 0: active for more than psi while a lower id (any id, D37) is on the task
 
 
 class Reasons(NamedTuple):
@@ -179,7 +179,7 @@ def activity_suppression(u: Update, box: int, k: int, active: bool) -> tuple[int
 
 def impatience_reset(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[int, int]:
     """Section 3.4 (D9): on push(j), a reset at the first hearing of each new episode (once
-    per teammate and task, Parker's one-shot reset, under D35); for help(j, k),
+    per teammate and task, Parker's one-shot reset, under D36); for help(j, k),
     reset_period ticks after an acceptance for (j, k) is heard."""
     if active:
         return 1, ImpatienceReset.ACTIVE
@@ -209,7 +209,7 @@ def help_request(u: Update, k: int, pair: int) -> tuple[int, int]:
 
 def acquiescence(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[int, int]:
     """Section 3.6 (D10, D26): the active slot gives up after lambda, and yields after psi to
-    a lower id heard on the task (any id under D36; a helper never while the request names
+    a lower id heard on the task (any id under D37; a helper never while the request names
     it as partner)."""
     if not active:
         return 1, Acquiescence.INACTIVE
@@ -234,7 +234,7 @@ def requested(u: Update, box: int, below: int) -> bool:
 
 
 def claimed(u: Update, box: int) -> bool:
-    """Another robot was ever heard on push(``box``) (D37)."""
+    """Another robot was ever heard on push(``box``) (D38)."""
     return any(u.heard[box * u.n + k] for k in range(u.n) if k != u.i)
 
 

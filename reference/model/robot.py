@@ -94,7 +94,7 @@ def ageing(u: Update) -> None:
 def hear(u: Update, slot: int, x: int) -> None:
     """3b ``hear(s, x)`` (D7): keep the lowest-id robot heard on the task; a new one starts an
     episode. (A robot silent for tau was forgotten in 3a, so ``by == NONE`` covers it.) Under
-    rules that remember, x's first hearing on a push task ever is marked (D35, D37)."""
+    rules that remember, x's first hearing on a push task ever is marked (D36, D38)."""
     if u.heard and slot < u.scenario.m and not u.heard[slot * u.n + x]:
         u.heard[slot * u.n + x] = 1
         u.first_heard[slot] = True
@@ -286,7 +286,7 @@ def handshake_progress(u: Update) -> None:
 
 def requesting(rules: Rules, phase: int) -> bool:
     """Whether a robot in ``phase`` re-broadcasts a help request: in the requester phases,
-    unless the rules have it declare its task there instead (D13, D34)."""
+    unless the rules have it declare its task there instead (D13, D35)."""
     return phase in REQUESTER_PHASES and rules.wait_requests
 
 
@@ -294,7 +294,7 @@ def periodic_message(
     rules: Rules, i: int, phase: int, box: int, k: int, rtype: int, partner: int
 ) -> Message:
     """The message an active robot re-broadcasts every period in each phase (D13, D28); a
-    robot in a requester phase that does not request declares its task (D34)."""
+    robot in a requester phase that does not request declares its task (D35)."""
     if requesting(rules, phase):
         return Message(REQUEST, i, box, rtype, partner)
     if phase == P_H_READY:

@@ -54,21 +54,21 @@ class Rules:
     """Every copy is delivered or lost by ``delay_max`` (D21, world.md section 4)."""
     wait_requests: bool = True
     """A robot in ``wait``, ``paired`` or ``joint`` broadcasts its help request (D13, D25);
-    off, its declaration of its own task, Parker's broadcast of current activity (D34,
+    off, its declaration of its own task, Parker's broadcast of current activity (D35,
     variants.md section 2)."""
     reset_every_episode: bool = True
     """The push-slot impatience reset fires at every new episode heard (D9, motivation.md
-    3.4); off, once per teammate and task, Parker's one-shot reset (D35, variants.md 2)."""
+    3.4); off, once per teammate and task, Parker's one-shot reset (D36, variants.md 2)."""
     yields: bool = True
     """Acquiescence yields after psi to another robot on the task (D10, motivation.md 3.6);
-    off, it never yields (D37, variants.md section 3)."""
+    off, it never yields (D38, variants.md section 3)."""
     yield_to_lower_id: bool = True
     """The yield after psi is to a lower id only (D10, motivation.md 3.6); off, to any robot
-    heard on the task, Parker's rule (D36, variants.md section 2)."""
+    heard on the task, Parker's rule (D37, variants.md section 2)."""
     reallocation: bool = True
     """A robot may select a task another robot is on, and so take it over through
     impatience (motivation.md 3.1, 3.2); off, a task another robot was ever heard on is not
-    required of it (D37, variants.md section 3)."""
+    required of it (D38, variants.md section 3)."""
 
 
 MODEL: Final = Rules()
