@@ -32,6 +32,7 @@ from reference.formats.strict_json import strict_json
 from reference.io import read_input, write_text
 from reference.model import (
     MUTANTS,
+    VARIANTS,
     Choice,
     Message,
     State,
@@ -82,7 +83,7 @@ class TraceError(InputError):
 def trace_path(folder: Path, scenario: Scenario, prop: str, cell: str = "") -> Path:
     """Where a counterexample of ``prop`` goes; ``cell`` names a sweep's parameter values
     (``lambda=6,psi=4``, spec/sweep.md section 4)."""
-    suffix = f".{scenario.mutant}" if scenario.mutant else ""
+    suffix = f".{scenario.rules_name}" if scenario.rules_name else ""
     at = f".{cell}" if cell else ""
     return folder / f"{scenario.name}{at}.{prop}{suffix}.itf.json"
 
@@ -210,9 +211,7 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
                 "#meta.scenario-file: expected the scenario of the trace (or give --scenario),"
                 " found nothing: the field is missing"
             )
-        mutant = _meta_text(trace, "mutant") or ""
-        if mutant not in MUTANTS and mutant:
-            raise Invalid(f"#meta.mutant: expected a known mutant, found {quote(mutant)}")
+        mutant, variant = trace_rules(trace)
     except Invalid as e:
         raise TraceError(f"{path}: {e}") from None
     found = scenario_file if scenario_file is not None else locate(source, path)
@@ -230,7 +229,24 @@ def load_trace(path: str, scenario_file: str | None) -> tuple[Scenario, dict[str
         scenario = load_scenario(found)
     except ScenarioError as e:
         raise TraceError(f"{path}: its scenario does not load: {e}") from None
-    return dataclasses.replace(scenario, mutant=mutant), trace
+    return dataclasses.replace(scenario, mutant=mutant, variant=variant), trace
+
+
+def trace_rules(trace: dict[str, Any]) -> tuple[str, str]:
+    """The mutant ("" for none) and the variant a trace's ``#meta`` names (spec/trace-format.md
+    section 1); :class:`Invalid` for a name that is neither, or for both at once."""
+    mutant = _meta_text(trace, "mutant") or ""
+    if mutant not in MUTANTS and mutant:
+        raise Invalid(f"#meta.mutant: expected a known mutant, found {quote(mutant)}")
+    variant = _meta_text(trace, "variant") or "help"
+    if variant not in VARIANTS:
+        known = ", ".join(VARIANTS)
+        raise Invalid(f"#meta.variant: expected a variant ({known}), found {quote(variant)}")
+    if mutant and variant != "help":
+        raise Invalid(
+            f"#meta.variant: expected help with #meta.mutant {mutant}, found {quote(variant)}"
+        )
+    return mutant, variant
 
 
 MAX_TRACE_BYTES = 256 * 2**20

@@ -18,7 +18,7 @@ from model_check.culprits import breach, describe
 from model_check.engine import Bounds, Reach, Snapshot, Span, Status, Verdict
 from model_check.properties import Property
 from model_check.report import CheckReport, ConformReport, Judged, ReplayReport
-from reference.model import MUTANTS, Choice
+from reference.model import MUTANTS, VARIANTS, Choice
 from reference.scenario import Scenario
 
 
@@ -35,6 +35,12 @@ def mutants() -> list[str]:
         *((n, m.summary) for n, m in MUTANTS.items()),
     ]
     return [f"{name:22} {summary}" for name, summary in rows]
+
+
+def variants() -> list[str]:
+    rows = [("variant", "the model it is (spec/variants.md)")]
+    rows += [(n, v.summary) for n, v in VARIANTS.items()]
+    return [f"{name:10} {summary}" for name, summary in rows]
 
 
 def standard_set(files: int, left_out: Sequence[str]) -> list[str]:
@@ -145,8 +151,9 @@ def _left(snap: Snapshot, bounds: Bounds, rate: float) -> str:
 
 
 def title(scenario: Scenario) -> str:
-    """A scenario as the table and the progress lines name it: with its mutant."""
-    return f"{scenario.name}{' [' + scenario.mutant + ']' if scenario.mutant else ''}"
+    """A scenario as the table and the progress lines name it: with its mutant or variant."""
+    rules = scenario.rules_name
+    return f"{scenario.name}{' [' + rules + ']' if rules else ''}"
 
 
 def _title(report: CheckReport) -> str:
@@ -432,6 +439,7 @@ def _search(report: CheckReport) -> dict[str, object]:
         "scenario": report.scenario.name,
         "file": report.file,
         "mutant": report.mutant or None,
+        "variant": report.scenario.variant,
         "states": st.states,
         "transitions": st.transitions,
         "depth": st.depth,

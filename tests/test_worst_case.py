@@ -256,18 +256,15 @@ def test_the_worst_case_run_is_written_and_replays(tmp_path: Path) -> None:
     done = cli("check", scenario, "--worst-case", "--out", str(out), "--json")
     assert done.returncode == 0, done.stderr
     data = json.loads(done.stdout)
-    assert sorted(data) == ["summary", "times", "verdicts"]
+    assert {"scenarios", "summary", "verdicts"} <= set(data)
     trace = out / "two-robots-one-heavy.worst-case.itf.json"
-    assert data["times"] == [
-        {
-            "scenario": "two-robots-one-heavy",
-            "mutant": "",
-            "mission": {"worst": 14, "best": 12},
-            "request_to_joint_push": {"worst": 7, "best": 5},
-            "reason": None,
-            "worst_case": str(trace),
-        }
-    ]
+    [search] = data["scenarios"]
+    assert search["times"] == {
+        "mission": {"worst": 14, "best": 12},
+        "request_to_joint_push": {"worst": 7, "best": 5},
+        "reason": None,
+        "worst_case": str(trace),
+    }
     written = json.loads(trace.read_text())
     assert written["#meta"]["property"] == "mission-completes"
     assert len(written["states"]) - 1 == 14

@@ -25,8 +25,8 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         "shortest counterexample written to --out), unknown (which bound was hit, and how far "
         "the search got), or n/a (why the scenario breaks its assumption). With --simulate N, "
         "judge N random runs instead: a violation, or no violation in N random runs.",
-        usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]] [--mutant NAME]"
-        " [options]",
+        usage="help-alliance check [SCENARIO ...] [--property NAME [NAME ...]]"
+        " [--mutant NAME | --variant NAME] [options]",
         epilog=epilog(
             [
                 (
@@ -41,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
                 ),
                 (2, "a bound was hit (spec/checking.md section 2), or bad input"),
             ],
-            "check --mutant no-help",
+            "check --variant replace spec/scenarios/two-robots-one-heavy.yaml",
             "check spec/scenarios/four-robots-two-heavy-lossy.yaml --simulate 200 --seed 7"
             " --property mission-completes no-deadlock",
         ),
@@ -61,7 +61,12 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         help="check only these properties (default: all of --list-properties); names after"
         " one --property, or one each, alike",
     )
-    chk.add_argument("--mutant", metavar="NAME", help="check a named variant of the rules")
+    chk.add_argument("--mutant", metavar="NAME", help="check a named mutant of the rules")
+    chk.add_argument(
+        "--variant",
+        metavar="NAME",
+        help="check a variant of the model (default help, the model; --list-variants)",
+    )
     chk.add_argument("--json", action="store_true", help="print the verdicts as JSON, not as text")
     chk.add_argument(
         "--strict",
@@ -133,6 +138,7 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
     )
     chk.add_argument("--list-properties", action="store_true", help="print the catalogue")
     chk.add_argument("--list-mutants", action="store_true", help="print the mutants")
+    chk.add_argument("--list-variants", action="store_true", help="print the variants")
     spin_cli.add_engine_argument(chk)
 
 
@@ -143,7 +149,10 @@ def run(args: argparse.Namespace) -> int:
     if args.list_mutants:
         _show(render.mutants())
         return 0
-    props = commands.check_properties(args.property, args.mutant)
+    if args.list_variants:
+        _show(render.variants())
+        return 0
+    props = commands.check_properties(args.property, args.mutant, args.variant)
     files = commands.check_files(args.scenario)
     if not args.scenario and not args.json:
         _show(render.standard_set(len(files), commands.left_out()))
@@ -162,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
             "--max-memory": args.max_memory,
         },
     )
-    scenarios = commands.load_scenarios(files, args.mutant)
+    scenarios = commands.load_scenarios(files, args.mutant, args.variant)
     if args.graph is not None:
         commands.graph_file(args.graph, scenarios, args.engine)
     if args.worst_case:

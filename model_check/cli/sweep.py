@@ -56,7 +56,10 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
         metavar="NAME",
         help=f"judge these properties (default: {' '.join(sweep.DEFAULT_PROPERTIES)})",
     )
-    swp.add_argument("--mutant", metavar="NAME", help="sweep a named variant of the rules")
+    swp.add_argument("--mutant", metavar="NAME", help="sweep a named mutant of the rules")
+    swp.add_argument(
+        "--variant", metavar="NAME", help="sweep a variant of the model (default help, the model)"
+    )
     add_bounds(
         swp,
         "distinct states to store, per cell",
@@ -80,14 +83,16 @@ def add_parser(sub: argparse._SubParsersAction[Parser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     axes = sweep.parse_axes(args.param)
-    props = commands.check_properties(args.property or list(sweep.DEFAULT_PROPERTIES), args.mutant)
+    props = commands.check_properties(
+        args.property or list(sweep.DEFAULT_PROPERTIES), args.mutant, args.variant
+    )
     if args.plot is not None:
         if len(axes) > 2:
             raise commands.UsageError(
                 f"--plot {args.plot}: expected one or two --param, found {len(axes)}"
             )
         pyplot()  # no sweep without the figure it was asked for
-    [(_, scenario)] = commands.load_scenarios([args.scenario], args.mutant)
+    [(_, scenario)] = commands.load_scenarios([args.scenario], args.mutant, args.variant)
     text = read_input(args.scenario, "the scenario", ScenarioError, MAX_SCENARIO_BYTES).decode(
         "utf-8-sig"
     )
