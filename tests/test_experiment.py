@@ -18,7 +18,7 @@ from model_check.cli import main
 from model_check.experiment import stats
 from model_check.experiment.metrics import Metrics, measure
 from model_check.experiment.missions import TICKS, mission
-from model_check.experiment.runs import Mission, Run
+from model_check.experiment.runs import Mission, Run, run_mission
 from model_check.experiment.summary import SLICES, summarise
 from reference.model import MESSAGE_KINDS, VARIANTS
 from reference.scenario import Box, Robot, Scenario, validate
@@ -141,6 +141,30 @@ def test_two_robots_on_one_light_box_disturb_each_other() -> None:
     got = measure(scenario, 1)
     assert got.disturbed == 1
     assert got.completed
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**32), st.integers(0, 10_000))
+def test_without_help_a_box_heavier_than_every_robot_keeps_its_mission_open(
+    seed: int, i: int
+) -> None:
+    """spec/experiment.md section 2, spec/variants.md sections 2 and 3, spec/world.md D2: under
+    replace and static nobody asks for help, so a box heavier than the strongest robot never
+    moves and its mission never completes, whatever the faults; the paper's argument, by
+    construction."""
+    runs = run_mission(seed, ["replace", "static"], i)
+    if runs[0].mission.heavy:
+        assert not any(r.metrics.completed for r in runs)
+
+
+def test_help_completes_missions_with_heavy_boxes_that_neither_baseline_completes() -> None:
+    """spec/experiment.md section 2 (issue 15, done when): on the first 20 missions of seed 1,
+    help completes missions with a box heavier than every robot; replace and static none."""
+    runs = [r for i in range(20) for r in run_mission(1, ["help", "replace", "static"], i)]
+    heavy = [r for r in runs if r.mission.heavy]
+    done = {c: sum(r.metrics.completed for r in heavy if r.condition == c) for c in VARIANTS}
+    assert done["help"] >= 3
+    assert done["replace"] == done["static"] == 0
 
 
 # --- section 4: statistics -------------------------------------------------------------------
