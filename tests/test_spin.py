@@ -14,8 +14,10 @@ import dataclasses
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -361,6 +363,64 @@ def test_a_bound_leaves_every_verdict_unknown(
     safety = [r for r in rows if r["kind"] == "invariant"]
     assert all(r["complete_depth"] is None and r["frontier_depth"] is None for r in safety)
     assert all("states stored (depth-first: no depth is complete)" in r["detail"] for r in safety)
+
+
+SLOW_CHANNEL = """\
+name: two-robots-slow-channel
+description: Two robots, two heavy boxes; copies delayed up to 3 ticks, up to 3 lost.
+robots:
+  - {id: r0, strength: 2}
+  - {id: r1, strength: 2}
+boxes:
+  - {id: b0, weight: 3, distance: 3, search: [1, 2]}
+  - {id: b1, weight: 3, distance: 3, search: [1, 2]}
+channel:
+  delay: [0, 3]
+  loss_budget: 3
+"""
+"""A scenario whose safety search takes pan some seconds (300,000 transitions)."""
+
+
+def _pan_of(pid: int) -> int | None:
+    """The pid of the verifier (pan-...) that process ``pid`` runs, if it runs one now."""
+    children = Path(f"/proc/{pid}/task/{pid}/children")
+    for child in children.read_text().split() if children.exists() else []:
+        try:
+            command = Path(f"/proc/{child}/cmdline").read_bytes().split(b"\0")[0]
+        except OSError:  # it ended meanwhile
+            continue
+        if Path(command.decode()).name.startswith("pan-"):
+            return int(child)
+    return None
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads /proc to find pan")
+def test_a_signal_to_python_alone_reaches_pan(spin: Tools, tmp_path: Path) -> None:
+    """spec/spin.md section 3: SIGINT to the Python process alone (not Ctrl-C to the process
+    group) is passed on to pan, which reports: every verdict unknown, interrupted, with the
+    states pan stored, and check's exit code for a bound (2)."""
+    file = tmp_path / "slow.yaml"
+    file.write_text(SLOW_CHANNEL)
+    command = [sys.executable, "-m", "model_check", "check", str(file), "--engine", "spin"]
+    with subprocess.Popen(
+        [*command, "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    ) as run:
+        deadline = time.monotonic() + 600  # pan's C compiler is slow on a busy machine
+        while _pan_of(run.pid) is None and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert _pan_of(run.pid) is not None, "pan never started"
+        time.sleep(1)  # pan has stored states
+        run.send_signal(signal.SIGINT)
+        out, err = run.communicate(timeout=120)
+    assert run.returncode == 2, err
+    rows = json.loads(out)["verdicts"]
+    assert {r["verdict"] for r in rows} == {"unknown", "n/a"}
+    assert all(r["bound"] == "interrupted" for r in rows if r["verdict"] == "unknown")
+    safety = [r for r in rows if r["kind"] == "invariant"]
+    stored = [
+        int(r["detail"].split(" states stored")[0].split()[-1].replace(",", "")) for r in safety
+    ]
+    assert min(stored) > 0
 
 
 def test_bitstate_finds_but_never_holds(spin: Tools, tmp_path: Path) -> None:

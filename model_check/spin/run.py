@@ -171,9 +171,12 @@ def run_pan(
     """Run ``verifier`` with pan's ``args`` and the twin's checks ``checks`` (HA_CHECK).
 
     A run past ``timeout`` seconds is sent SIGINT, on which pan stops and reports what it
-    has; Ctrl-C reaches pan too (it is in the same process group) and ends it the same way.
-    With ``printing`` (and a verifier built with -DPRINTF) the twin prints every tick it
-    takes into the output (HA_PRINT). ``watch`` is told pan's progress as it reports it.
+    has. SIGINT or SIGTERM to this process is passed on to pan as SIGINT (pan reports only on
+    SIGINT), so a run ended from outside, by Ctrl-C to the process group or by a signal to
+    this process alone, is reported with pan's numbers, ``interrupted`` (spec/spin.md
+    section 3). With ``printing`` (and a verifier built with -DPRINTF) the twin prints every
+    tick it takes into the output (HA_PRINT). ``watch`` is told pan's progress as it
+    reports it.
     """
     env = {**os.environ, "HA_CHECK": str(checks)}
     env.pop("HA_PRINT", None)
@@ -191,6 +194,19 @@ def run_pan(
         text=True,
     ) as pan:
         assert pan.stdout is not None
+
+        def forward(*_: object) -> None:
+            # pan may have had Ctrl-C already: a second SIGINT waits while pan's handler
+            # reports, and that handler ends pan
+            nonlocal interrupted
+            interrupted = True
+            pan.send_signal(signal.SIGINT)
+
+        # only the main thread receives signals (and may set their handlers)
+        main = threading.current_thread() is threading.main_thread()
+        before = (
+            {s: signal.signal(s, forward) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
+        )
         rang = threading.Event()
 
         def ring() -> None:
@@ -202,11 +218,7 @@ def run_pan(
             alarm.start()
         try:
             while True:
-                try:
-                    line = pan.stdout.readline()
-                except KeyboardInterrupt:  # pan has the SIGINT too: it reports and ends
-                    interrupted = True
-                    continue
+                line = pan.stdout.readline()
                 if not line:
                     break
                 lines.append(line)
@@ -214,10 +226,12 @@ def run_pan(
                 if watch is not None and shown is not None:
                     depth, states, steps, memory = shown.groups()
                     watch(int(float(states)), int(float(steps)), int(depth), float(memory))
+            pan.wait()
         finally:
+            for s, handler in before.items():
+                signal.signal(s, handler)
             if alarm is not None:
                 alarm.cancel()
-        pan.wait()
     timed_out = (
         alarm is not None
         and alarm.finished.is_set()
