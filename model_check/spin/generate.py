@@ -127,9 +127,9 @@ def render(scenario: Scenario) -> Twin:
     claim, accepting = _claim(scenario)
     first = text.count("\n") + 1  # the claim's first line
     lines = {first + at: what for at, what in accepting.items()}
-    # the guard, two per fault and search item, three d_steps, five per copy, and per robot a
-    # blank, a decision and a sensing of four steps each
-    steps = 8 + 2 * (len(scenario.faults) + scenario.n) + 5 * capacity + 12 * scenario.n
+    # the first and the last d_step and the jump to the last, one per fault, search and copy
+    # item, and per robot the end of its copies and a decision and a sensing of five steps
+    steps = 3 + len(scenario.faults) + scenario.n + capacity + 11 * scenario.n
     return Twin(text + claim, capacity, max_sent, steps, lines)
 
 
@@ -238,6 +238,8 @@ def _defines(scenario: Scenario) -> tuple[list[str], int, int]:
         f"#define MAXSENT {max_sent}",
         f"#define PMAX {max(b.priority for b in scenario.boxes)}",
         "#define ROBOTS(X) " + " ".join(f"X({i})" for i in range(n)),
+        "#define ROBOTS_BUT_LAST(X) " + " ".join(f"X({i})" for i in range(n - 1)),
+        f"#define LAST_ROBOT {n - 1}",
         "#define FAULTS(X) " + " ".join(f"X({f})" for f in range(len(faults))),
         f"#define DELAY_MIN {ch.delay_min}",
         f"#define DELAY_MAX {ch.delay_max}",
