@@ -267,10 +267,9 @@ def test_check_a_variant_writes_its_counterexample_and_replays_it(tmp_path: Path
     r = cli("check", HEAVY, "--variant", "replace", "--property", "mission-completes",
             "--out", str(out), "--quiet", "--json")  # fmt: skip
     assert r.returncode == 1, r.stderr
-    rows = json.loads(r.stdout)["verdicts"]
-    assert [(v["variant"], v["mutant"], v["verdict"]) for v in rows] == [
-        ("replace", "", "violated")
-    ]
+    data = json.loads(r.stdout)
+    assert [(v["variant"], v["mutant"]) for v in data["scenarios"]] == [("replace", None)]
+    assert [v["verdict"] for v in data["verdicts"]] == ["violated"]
     trace = out / "two-robots-one-heavy.mission-completes.replace.itf.json"
     data = json.loads(trace.read_text())
     assert data["#meta"]["variant"] == "replace"
