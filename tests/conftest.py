@@ -60,6 +60,18 @@ def standard(request: pytest.FixtureRequest) -> Scenario:
     return load_scenario(request.param)
 
 
+def run_here(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    """``help-alliance ARGS`` in this interpreter: its exit code, stdout and stderr."""
+    from model_check.cli import main
+
+    try:
+        code = main(list(args))
+    except SystemExit as e:  # argparse's own exits: --help, a bad flag
+        code = int(e.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
 def cli(*args: str) -> subprocess.CompletedProcess[str]:
     """``help-alliance ARGS`` in a fresh interpreter, as a user runs it."""
     return subprocess.run(

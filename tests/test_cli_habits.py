@@ -13,15 +13,7 @@ import pytest
 
 from model_check.cli import COMMANDS, main, parser
 
-
-def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    """``help-alliance ARGS`` in this interpreter: its exit code, stdout and stderr."""
-    try:
-        code = main(list(args))
-    except SystemExit as e:  # argparse's own exits: --help, a bad flag
-        code = int(e.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
+from .conftest import run_here as run
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model_check.batch import mapped
-from model_check.cli import main
 from model_check.experiment import stats
 from model_check.experiment.metrics import Metrics, measure
 from model_check.experiment.missions import TICKS, mission
@@ -25,17 +24,10 @@ from reference.scenario import Box, Robot, Scenario, validate
 from reference.scenario_yaml import load_scenario
 from reference.simulate import run as simulate
 
+from .conftest import run_here as cli
+
 TWO = "spec/scenarios/two-robots-one-heavy.yaml"
 FILES = ("runs.csv", "summary.csv", "completion.png", "makespan.png")
-
-
-def cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(args))
-    except SystemExit as e:  # argparse's own exits
-        code = int(e.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def files(folder: Path) -> dict[str, bytes]:

@@ -7,23 +7,14 @@ from pathlib import Path
 import pytest
 
 from model_check import sweep
-from model_check.cli import main
 from model_check.commands import UsageError, replay_file
 from model_check.engine import Bounds
 from reference.scenario_yaml import load_scenario, parse_scenario, with_params
 
 from .conftest import SCENARIO_DIR
+from .conftest import run_here as run
 
 HEAVY = SCENARIO_DIR / "two-robots-one-heavy.yaml"
-
-
-def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
-    try:
-        code = main(list(args))
-    except SystemExit as e:  # argparse's own exits
-        code = int(e.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize(
