@@ -1,7 +1,8 @@
 """Rules of the world that no standard scenario exercises (spec/world.md sections 4 and 5,
-D23): each test explores a fixture of ``tests/scenarios/`` whole, where the rule decides what
-happens, and checks the rule on every reachable transition. A held-out mutation campaign
-changed each of these rules without any other test noticing (docs/mutation.md)."""
+D23), and the oracle's pruning of the environment's choices (spec/conformance.md section 2):
+each test explores a fixture of ``tests/scenarios/`` whole, where the rule decides what
+happens, and checks the rule on every reachable transition. A mutation campaign changed each
+of these rules without any other test noticing (docs/mutation.md)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model_check.strategies import runs, scenarios
-from reference.model import DONE, P_SEARCH, initial, slot_task
+from reference.model import (
+    DONE,
+    P_SEARCH,
+    Copy,
+    choices,
+    initial,
+    iter_choices,
+    options,
+    slot_task,
+)
 
 from .conftest import fixture, transitions
 
@@ -66,6 +76,36 @@ def test_a_box_at_the_wall_moves_no_further() -> None:
             and DONE not in heard
         )
     assert late
+
+
+def test_the_oracles_pruning_leaves_out_exactly_the_choices_it_rules_out() -> None:
+    """spec/conformance.md section 2, the shortcuts ``may_deliver`` and ``lose_late``, and
+    spec/model.md section 4.2: ``iter_choices`` with them lists the choices of ``choices``, in
+    its order, less exactly those that deliver a copy ``may_deliver`` refuses and, with
+    ``lose_late``, those that lose a copy that could still be held. Here every copy to r0 is
+    refused, on every reachable state of a channel where a copy may be held and lost, may be
+    past its delay, and (the loss spent) may have no option but delivery: refused, it leaves
+    the tick no choice."""
+    sc = fixture("lossy-delayed-channel")
+
+    def may_deliver(c: Copy) -> bool:
+        return c.receiver != 0
+
+    late_pruned = stuck = False
+    for state in {before for before, _, _ in transitions(sc)}:
+        holdable = {k for k, hold, _ in options(sc, state).copies if hold}
+        for lose_late in (False, True):
+            kept = [
+                c
+                for c in choices(sc, state)
+                if all(may_deliver(state.channel[k]) for k in c.deliver)
+                and not (lose_late and holdable.intersection(c.lose))
+            ]
+            assert list(iter_choices(sc, state, may_deliver, lose_late)) == kept
+            late_pruned |= lose_late and len(kept) < len(list(iter_choices(sc, state, may_deliver)))
+            stuck |= not kept
+    assert late_pruned
+    assert stuck
 
 
 @settings(max_examples=60, deadline=None)
