@@ -8,8 +8,8 @@ Exit codes: ``simulate``: 0 the mission completed, 1 it did not within the tick 
 0 every step confirmed, 1 the trace leaves the model; ``report``: 0 the page is written;
 ``conform``: 0 the log conforms, 1 it diverges, 2 a bound was hit; ``sweep``: 0 no cell
 violates a property, 1 one does, 2 a bound was hit in one; ``experiment``: 0 its files are
-written. 2 is also bad input (a scenario, a trace, a log, a flag, an output path): one line
-on stderr, no traceback.
+written; ``findings``: 0 the page is written. 2 is also bad input (a scenario, a trace, a
+log, a flag, an output path): one line on stderr, no traceback.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from model_check.cli import (
     check,
     conform,
     experiment,
+    findings,
     promela,
     replay,
     report,
@@ -49,6 +50,7 @@ COMMANDS: dict[str, Command] = {
     "check": check,
     "sweep": sweep,
     "experiment": experiment,
+    "findings": findings,
     "replay": replay,
     "conform": conform,
     "bench": bench,
