@@ -18,6 +18,7 @@ from model_check.bfs.check import PythonEngine
 from model_check.commands import bounds
 from model_check.engine import Findings, Status
 from model_check.experiment import plots, runs, summary
+from model_check.experiment.metrics import measure
 from model_check.experiment.missions import TICKS
 from model_check.properties import BY_NAME, CATALOGUE
 from model_check.standard import ROOT, SCENARIOS, checked
@@ -33,6 +34,8 @@ PSI = sweep.Axis("psi", tuple(range(7)))
 MISSION = "mission-completes"
 LITERAL = "parker-suppression"
 """The mutant that suppresses as D6 reads literally, without D29."""
+WEAK_PAIR = "tests/scenarios/weak-pair.yaml"
+"""The scenario of spec/properties.md 6.1."""
 FIGURES = "findings"
 """The figures' folder, beside findings.md."""
 
@@ -99,6 +102,9 @@ def build(out: Path) -> str:
     two_heavy = _verdicts(_check(_scenario("two-robots-two-heavy")[1]))
     literal = dataclasses.replace(_scenario("two-robots-two-heavy")[1], mutant=LITERAL)
     literal_found = _verdicts(_check(literal, [MISSION]))
+    weak = load_scenario(ROOT / WEAK_PAIR)
+    weak_run = measure(weak, 1)
+    (weak_verdict,) = _check(weak, [MISSION]).verdicts
     four_one = _verdicts(_check(_scenario("four-robots-one-heavy")[1]))
     replace = _verdicts(_check(_scenario("three-robots-partial-fault", "replace")[1]))
     static = _verdicts(_check(_scenario("two-robots-urgent-help", "static")[1], [MISSION]))
@@ -142,8 +148,13 @@ def build(out: Path) -> str:
         "- **A pair too weak for its box never lets go** (`spec/properties.md` 6.1). No rule",
         "  reacts to a joint push that does not move (D14 covers only `try` and `push`): the",
         "  weak requester keeps being chosen, with the same partner, after every give-up at",
-        "  lambda. The liveness properties exclude such runs through the assumption `able`;",
-        "  closing the gap needs a new rule (`tests/test_check.py` checks the scenario).",
+        "  lambda. In its scenario the box "
+        + ("reaches the wall" if weak_run.completed else "is not at the wall")
+        + f" after a run of {weak_run.ticks} ticks, with {weak_run.give_ups} give-ups at lambda:",
+        f"  `help-alliance simulate {WEAK_PAIR} --seed 1`. The liveness properties exclude such",
+        f"  runs through the assumption `able` (`{MISSION}` is {weak_verdict.status}:",
+        f"  {weak_verdict.detail}): `help-alliance check {WEAK_PAIR}`. Closing the gap needs a",
+        "  new rule.",
         "- **lambda shorter than a help set-up** (`spec/properties.md` 6.3). On",
         f"  `two-robots-one-heavy`, `mission-completes` is violated for every lambda <= {worst}",
         f"  and holds for every lambda >= {holds}, at every psi from {psis[0]} to {psis[-1]}"
