@@ -101,13 +101,13 @@ def build(out: Path) -> str:
     worst, holds, psis = lambda_boundary()
     two_heavy = _verdicts(_check(_scenario("two-robots-two-heavy")[1]))
     literal = dataclasses.replace(_scenario("two-robots-two-heavy")[1], mutant=LITERAL)
-    literal_found = _verdicts(_check(literal, [MISSION]))
+    [literal_found] = _check(literal, [MISSION]).verdicts
     weak = load_scenario(ROOT / WEAK_PAIR)
     weak_run = measure(weak, 1)
     (weak_verdict,) = _check(weak, [MISSION]).verdicts
     four_one = _verdicts(_check(_scenario("four-robots-one-heavy")[1]))
     replace = _verdicts(_check(_scenario("three-robots-partial-fault", "replace")[1]))
-    static = _verdicts(_check(_scenario("two-robots-urgent-help", "static")[1], [MISSION]))
+    [static] = _check(_scenario("two-robots-urgent-help", "static")[1], [MISSION]).verdicts
     conditions = list(VARIANTS)
     done = runs.experiment(SEED, RUNS, conditions)
     cells = summary.summarise(done, conditions, SEED)
@@ -138,7 +138,7 @@ def build(out: Path) -> str:
         "  (at once for its own box, after psi otherwise). With D29 the check gives",
         f"  {two_heavy}: `help-alliance check spec/scenarios/two-robots-two-heavy.yaml`. The",
         f"  mutant `{LITERAL}` (an active behaviour suppresses every other) comes closest to",
-        f"  the literal reading; under it `{MISSION}` gives {literal_found}:",
+        f"  the literal reading; under it `{MISSION}` is {literal_found.status}:",
         f"  `help-alliance check spec/scenarios/two-robots-two-heavy.yaml --mutant {LITERAL}`.",
         "- **Two requesters of one box** (D26). Without weight information two robots pick one",
         "  box, both fail to move it and both request; the paper does not say who is helped. D26",
@@ -194,7 +194,7 @@ def build(out: Path) -> str:
         "  tick disturb each other, both take it for heavy, and both stop. Every standard",
         "  scenario has a heavy box or a fault, which stop `static` anyway, so none isolates this",
         "  artefact. In `two-robots-urgent-help` both robots select `b0` in one tick and wait",
-        f"  forever ({static}), but `b0` is heavy for each of them alone:",
+        f"  forever (`{MISSION}` is {static.status}), but `b0` is heavy for each of them alone:",
         "  `help-alliance check --variant static spec/scenarios/two-robots-urgent-help.yaml`.",
         "",
         "## 3. The experiment",
@@ -229,11 +229,15 @@ def build(out: Path) -> str:
         "",
         "### Worst-case guarantees against the experiment",
         "",
-        "`help-alliance check` gives, when `mission-completes` holds, the exact worst and best",
+        "`help-alliance check` gives, when `mission-completes` holds, the exact best and worst",
         "mission time over every run (`spec/checking.md` 9), which no number of simulations",
-        "gives; the experiment's missions are random and differ from these scenarios, so the",
-        "comparison is with its missions of the same team size under `help`:",
+        "gives: `help-alliance check` (the standard set) prints them for each scenario. The",
+        "experiment's missions are random and differ from these scenarios, so each is set beside",
+        "the experiment's missions of its team size under `help`.",
         "",
+        "| scenario | robots | mission time, best to worst (ticks) |"
+        " experiment, same team: median, 90th percentile |",
+        "|---|---|---|---|",
     ]
     for name in quick:
         t = times[name]
@@ -242,14 +246,12 @@ def build(out: Path) -> str:
         median = _cell(cells, "help", sl, "makespan", "median")
         p90 = _cell(cells, "help", sl, "makespan", "p90")
         if t.mission is None:
-            lines.append(f"- `{name}`: no guarantee ({t.reason}).")
-            continue
-        w = "unbounded" if t.mission.worst is None else t.mission.worst
-        lines.append(
-            f"- `{name}`: every run completes in {t.mission.best} to {w} ticks; the"
-            f" experiment's {team}-robot missions take a median of {median} and a 90th"
-            f" percentile of {p90} ticks: `help-alliance check spec/scenarios/{name}.yaml`."
-        )
+            span = f"no guarantee ({t.reason})"
+        else:
+            longest = "unbounded" if t.mission.worst is None else str(t.mission.worst)
+            best = str(t.mission.best)
+            span = best if longest == best else f"{best} to {longest}"
+        lines.append(f"| `{name}` | {team} | {span} | {median}, {p90} |")
     return "\n".join(lines) + "\n"
 
 
