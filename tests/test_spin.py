@@ -29,7 +29,15 @@ from model_check.engine import Bounds, Findings, Status
 from model_check.properties import BY_NAME, CATALOGUE
 from model_check.spin.engine import SAFETY, SpinEngine
 from model_check.spin.generate import UNSUPPORTED_MUTANTS, parse_state, render
-from model_check.spin.run import Build, SpinUnavailable, Tools, run_pan, tools
+from model_check.spin.run import (
+    Build,
+    SpinFailed,
+    SpinUnavailable,
+    Tools,
+    _exact_counts,
+    run_pan,
+    tools,
+)
 from model_check.spin.trail import TwinMismatch, follow
 from model_check.standard import SCENARIOS, checked
 from reference.model import MUTANTS, State, initial, successors
@@ -210,6 +218,28 @@ def test_a_rule_changed_in_the_twin_alone_is_caught(spin: Tools, tmp_path: Path)
     )
     (tmp_path / "printing").mkdir()
     assert _twin_graph(sc, tmp_path / "printing", spin, changed) != _reference_graph(sc)
+
+
+def test_pan_prints_its_counts_in_full(spin: Tools, tmp_path: Path) -> None:
+    """spec/spin.md section 1, "Counts": pan's %9.8g would print 123456789 as 1.2345679e+08,
+    which the engine cannot read; the generated source is rewritten to print every digit, and
+    a source without those formats (another SPIN) is refused, not misread."""
+    sc = _scenario("two-robots-one-heavy")
+    build = Build(sc, tmp_path, spin, FAST)
+    source = (tmp_path / "pan.c").read_text(encoding="utf-8")
+    for words in ("states, stored", "states, matched", "transitions (= stored+matched)"):
+        assert f'"%9.8g {words}' not in source
+        assert f'"%9.0f {words}' in source
+    graph = run_pan(build.verifier(SAFETY), ["-m1000000", "-n", "-w18"], 0, None)
+    python = PythonEngine().run(sc, CATALOGUE, Bounds())
+    assert (graph.stored - 1, graph.stored + graph.matched - 2) == (
+        python.stats.states,
+        python.stats.transitions,
+    )
+    other = source.replace('"%9.0f ', '"%9.8g ').replace("%9.8g states, matched", "%d matched")
+    (tmp_path / "pan.c").write_text(other, encoding="utf-8")
+    with pytest.raises(SpinFailed, match="states, matched"):
+        _exact_counts(tmp_path / "pan.c")
 
 
 def test_counterexamples_replay_through_the_reference(spin: Tools, tmp_path: Path) -> None:

@@ -76,6 +76,7 @@ class Build:
         # twin alone is caught (tests/test_spin.py)
         (folder / MODEL).write_text(self.twin.text if text is None else text, encoding="utf-8")
         _call([tools.spin, "-a", MODEL], folder, "spin -a")
+        _exact_counts(folder / "pan.c")
         self.compile_seconds = 0.0
         self._built: dict[tuple[str, ...], Path] = {}
 
@@ -90,6 +91,20 @@ class Build:
             self.compile_seconds += time.monotonic() - started
             self._built[key] = self.folder / name
         return self._built[key]
+
+
+_COUNTS = ("states, stored", "states, matched", "transitions (= stored+matched)")
+
+
+def _exact_counts(source: Path) -> None:
+    """Make pan print its counts in full: its ``%9.8g`` keeps eight digits, so from 10**8 on
+    a count reads ``1.2345679e+08``, not exact (spec/spin.md section 1, "Counts")."""
+    text = source.read_text(encoding="utf-8")
+    for words in _COUNTS:
+        if f'"%9.8g {words}' not in text:
+            raise SpinFailed(f"pan's source in {source.parent} has no count '{words}' to print")
+        text = text.replace(f'"%9.8g {words}', f'"%9.0f {words}')
+    source.write_text(text, encoding="utf-8")
 
 
 def _call(command: list[str], folder: Path, what: str) -> None:
