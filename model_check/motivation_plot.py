@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from model_check.figures import pyplot
-from reference.model import ACCEPT, IDLE, REQUEST, State, help_slot, slot_name
+from model_check.marks import activated, requests, resets
+from reference.model import ACCEPT, IDLE, State, help_slot, slot_name
 from reference.scenario import Scenario
 from reference.simulate import Tick
 
@@ -55,19 +56,20 @@ class MotivationChart:
             series.active.append(r.behaviour)
             if before.alive[i] and not after.alive[i]:
                 series.crashed = tick.tick
-            if r.behaviour != before.robots[i].behaviour and r.behaviour != IDLE:
-                series.activations.append((tick.tick, r.behaviour, r.m[r.behaviour]))
-        for msg in tick.sent:
+            now = activated(before, after, i)
+            if now is not None:
+                series.activations.append((tick.tick, now, r.m[now]))
+        for msg in requests(tick.sent):
             series = self.robots[msg.sender]
-            if msg.kind == REQUEST:
-                s = msg.box  # the requester's own task, push(box)
-                series.requests.append((tick.tick, s, series.m[s][-1]))
-            elif msg.kind == ACCEPT:
+            s = msg.box  # the requester's own task, push(box)
+            series.requests.append((tick.tick, s, series.m[s][-1]))
+        for msg in tick.sent:
+            if msg.kind == ACCEPT:
+                series = self.robots[msg.sender]
                 s = help_slot(self.scenario, msg.box, msg.a)
                 series.accepts.append((tick.tick, s, series.m[s][-1]))
-        for i, f in tick.factors:
-            if f.impatience_reset == 0 and f.previous > 0:  # the reset took a motivation back
-                self.robots[i].resets.append((tick.tick, f.slot, f.previous))
+        for i, f in resets(tick.factors):
+            self.robots[i].resets.append((tick.tick, f.slot, f.previous))
 
     def shown(self) -> list[int]:
         """The slots drawn: those some robot's motivation ever leaves 0 in, or some robot

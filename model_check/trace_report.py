@@ -17,6 +17,7 @@ from typing import Any
 
 from model_check.counterexample import TraceError, confirm, load_trace, read_run
 from model_check.culprits import Breach, breach, describe
+from model_check.marks import activated, requests, resets
 from model_check.properties import BY_NAME, Property
 from reference.formats.itf import state_to_itf
 from reference.model import (
@@ -24,7 +25,6 @@ from reference.model import (
     MESSAGE_KINDS,
     NONE,
     PHASES,
-    REQUEST,
     Acquiescence,
     ActivitySuppression,
     Choice,
@@ -544,15 +544,15 @@ def _plot(page: Page, i: int, name: str, slots: list[int]) -> str:
             f'<text x="{PLOT_LEFT + PLOT_W + 50}" y="{ly}" font-size="12">{e(label)}</text>'
         )
         for st in page.steps:
-            after = st.after.robots[i]
-            if after.behaviour == s and st.before.robots[i].behaviour != s:
+            if activated(st.before, st.after, i) == s:
+                after = st.after.robots[i]
                 out.append(
                     f'<circle class="activation" cx="{px(st.tick):.1f}"'
                     f' cy="{py(after.m[s]):.1f}" r="4" fill="{colour}" stroke="#000">'
                     f"<title>t={st.tick}: {e(label)} becomes active</title></circle>"
                 )
-            for j, f in st.factors:
-                if j == i and f.slot == s and f.previous and f.impatience_reset == 0:
+            for j, f in resets(st.factors):
+                if j == i and f.slot == s:
                     out.append(
                         f'<text class="reset" x="{px(st.tick):.1f}" y="{py(f.previous) - 2:.1f}"'
                         f' font-size="11" text-anchor="middle" fill="{colour}">&#9660;'
@@ -560,8 +560,8 @@ def _plot(page: Page, i: int, name: str, slots: list[int]) -> str:
                         f" ({e(REASONS[3][1][f.reasons.impatience_reset])})</title></text>"
                     )
     for st in page.steps:
-        for msg in st.sent:
-            if msg.sender == i and msg.kind == REQUEST:
+        for msg in requests(st.sent):
+            if msg.sender == i:
                 out.append(
                     f'<text class="help-request" x="{px(st.tick):.1f}" y="{base + 14:.0f}"'
                     ' font-size="11" text-anchor="middle" fill="#d60">&#9650;'
