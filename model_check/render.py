@@ -315,10 +315,11 @@ def times_lines(reports: Sequence[CheckReport]) -> list[str]:
     """Per scenario, the worst and best case of the mission's time and of a request's wait
     for the joint push, over every run mission-completes is about, or why they are not
     reported (spec/checking.md section 9); the worst-case run's file, when written."""
+    width = max(len("scenario"), *(len(_title(r)) for r in reports))
     lines = [
         "times in ticks, worst / best case over every run mission-completes is about"
         " (spec/checking.md 9):",
-        f"  {'scenario':46} {'mission':>10}   request to joint push",
+        f"  {'scenario':{width}} {'mission':>10}   request to joint push",
     ]
     for report in reports:
         t = report.findings.times
@@ -329,7 +330,7 @@ def times_lines(reports: Sequence[CheckReport]) -> list[str]:
             said = f"{_span(t.mission):>10}   " + (
                 _span(wait) if wait is not None else "no request is followed by a joint push"
             )
-        lines.append(f"  {_title(report)[:46]:46} {said}")
+        lines.append(f"  {_title(report):{width}} {said}")
         if report.worst_case is not None:
             w = report.worst_case
             lines.append(f"    worst case: {w.path} ({run_length(len(w.steps), None)})")
@@ -359,9 +360,17 @@ def summary_lines(reports: Sequence[CheckReport]) -> list[str]:
     ]
     for head, why in (("n/a", _reasons), ("vacuous", _nevers)):
         for reason, where in why(reports).items():
-            said = "; ".join(f"{scenario}: {', '.join(names)}" for scenario, names in where.items())
-            lines.append(f"  {head}, {reason}: {said}")
+            each = [f"{scenario}: {', '.join(names)}" for scenario, names in where.items()]
+            line = f"  {head}, {reason}: {'; '.join(each)}"
+            if len(line) <= SUMMARY_WIDTH:
+                lines.append(line)
+            else:  # one scenario a line, rather than one line past the terminal's edge
+                lines += [f"  {head}, {reason}:", *(f"    {said}" for said in each)]
     return lines
+
+
+SUMMARY_WIDTH = 100
+"""The widest a summary line of reasons is kept on one line."""
 
 
 OPTIONAL_COUNTS = (Status.NO_WITNESS, Status.NO_VIOLATION)

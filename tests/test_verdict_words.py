@@ -80,7 +80,10 @@ def test_na_names_the_robot_and_the_box(tmp_path: Path) -> None:
     assert f"n/a: {ONLY_R0} needs two" in line
     assert "any two robots" not in done.stdout  # the two-robot clause is not quoted
     assert "summary: 12 holds (0 vacuous), 0 VIOLATED, 0 unknown, 2 n/a" in done.stdout
-    assert f"  n/a, {ONLY_R0} needs two: two-robots-one-weakened: joint-push-held" in done.stdout
+    # past 100 columns, the reason on its own line and the scenario under it (checking.md 2.2)
+    assert f"  n/a, {ONLY_R0} needs two:\n    two-robots-one-weakened: joint-push-held\n" in (
+        done.stdout
+    )
     data = _json(cli("check", file, "--json", "--out", str(tmp_path / "t")))
     rows = _rows(data)
     assert rows["joint-push-held"]["reason"] == f"{ONLY_R0} needs two"
