@@ -183,6 +183,7 @@ def prepare_out(
     scenarios: Sequence[tuple[str, Scenario]],
     props: Sequence[Property],
     worst_case: bool = False,
+    simulated: bool = False,
 ) -> Path:
     """The counterexample folder, made once every file that could go in it has been looked
     at (with ``worst_case``, each scenario's worst-case run too): all of it now, not after
@@ -197,7 +198,7 @@ def prepare_out(
         files.append((WORST_CASE, "the worst-case run"))
     for _, scenario in scenarios:
         for name, what in files:
-            target = trace_path(folder, scenario, name)
+            target = trace_path(folder, scenario, name, simulated=simulated)
             found = in_the_way(target, longest)
             if found is not None:
                 raise UsageError(
@@ -306,7 +307,8 @@ def check_scenario(
     """Run ``engine`` on one scenario and write each violation's counterexample to ``out``;
     with ``worst_case``, the run that takes the worst mission time too, where it has one."""
     findings = engine.run(scenario, props, bounds, progress)
-    judged = tuple(_judge(file, scenario, v, out) for v in findings.verdicts)
+    simulated = findings.runs is not None
+    judged = tuple(_judge(file, scenario, v, out, simulated) for v in findings.verdicts)
     report = CheckReport(file, scenario, findings, judged)
     times = findings.times
     if not worst_case or times.worst_run is None or times.mission is None:
@@ -326,10 +328,10 @@ def check_scenario(
     return dataclasses.replace(report, worst_case=Written(path, states, steps, None))
 
 
-def _judge(file: str, scenario: Scenario, v: Verdict, out: Path) -> Judged:
+def _judge(file: str, scenario: Scenario, v: Verdict, out: Path, simulated: bool) -> Judged:
     if v.status != Status.VIOLATED or v.counterexample is None:
         return Judged(v)
-    path = trace_path(out, scenario, v.prop.name)
+    path = trace_path(out, scenario, v.prop.name, simulated=simulated)
     try:
         out.mkdir(parents=True, exist_ok=True)
         states, steps = write_counterexample(path, scenario, file, v.prop.name, v.counterexample)

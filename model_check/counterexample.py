@@ -80,12 +80,17 @@ class TraceError(InputError):
     """A trace file that cannot be read as a trace of this model (exit 2)."""
 
 
-def trace_path(folder: Path, scenario: Scenario, prop: str, cell: str = "") -> Path:
+def trace_path(
+    folder: Path, scenario: Scenario, prop: str, cell: str = "", simulated: bool = False
+) -> Path:
     """Where a counterexample of ``prop`` goes; ``cell`` names a sweep's parameter values
-    (``lambda=6,psi=4``, spec/sweep.md section 4)."""
+    (``lambda=6,psi=4``, spec/sweep.md section 4); ``simulated``: one a random run found
+    (``check --simulate``), named apart so that it never takes the place of the explorer's
+    shortest one (spec/checking.md section 8)."""
     suffix = f".{scenario.rules_name}" if scenario.rules_name else ""
     at = f".{cell}" if cell else ""
-    return folder / f"{scenario.name}{at}.{prop}{suffix}.itf.json"
+    random = ".simulated" if simulated else ""
+    return folder / f"{scenario.name}{at}.{prop}{suffix}{random}.itf.json"
 
 
 def replay(scenario: Scenario, indices: list[int]) -> list[tuple[Choice, State]]:

@@ -57,6 +57,8 @@ def test_a_violation_found_by_random_runs_is_a_counterexample_replay_confirms(
     )
     assert "state 13 breaks it (run 8, seed 10)" in done.stdout
     written = sorted(tmp_path.glob("*.itf.json"))
+    # named apart from the explorer's shortest counterexamples, which traces/ holds
+    assert all(p.name.endswith(".no-arbitration.simulated.itf.json") for p in written)
     assert {p.name.split(".")[1] for p in written} == {
         "at-most-two-per-task",
         "handshake-in-order",

@@ -176,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
         commands.graph_file(args.graph, scenarios, args.engine)
     if args.worst_case:
         commands.worst_case_engine(args.engine)
-    out = commands.prepare_out(args.out, scenarios, props, args.worst_case)
+    out = commands.prepare_out(args.out, scenarios, props, args.worst_case, bool(simulated))
     engine = simulated or spin_cli.engine_for(args)
     bounds = commands.bounds(args.max_states, args.max_depth, args.max_seconds, args.max_memory)
     shown = args.progress or sys.stderr.isatty()
