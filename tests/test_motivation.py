@@ -7,6 +7,12 @@ model gives for each factor (``Factors.reasons``).
 
 from __future__ import annotations
 
+import dataclasses
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from model_check.strategies import runs, scenarios
 from reference.model import (
     ACCEPT,
     DECLARE,
@@ -16,6 +22,7 @@ from reference.model import (
     P_PUSH,
     P_WAIT,
     REQUEST,
+    VARIANTS,
     Acquiescence,
     ActivitySuppression,
     Choice,
@@ -310,3 +317,21 @@ def test_sensory_feedback_says_why_it_is_zero() -> None:
     _, f = hear(weak, initial(weak), 2)
     assert {x.reasons.sensory_feedback for x in f.values()} == {SensoryFeedback.NO_STRENGTH}
     assert all(x.sensory_feedback == 0 for x in f.values())
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_a_slot_is_aged_out_exactly_when_nobody_is_on_it(data: st.DataObject) -> None:
+    """spec/motivation.md section 3.1: slow_s's conjunct age_s < tau is implied by
+    by_s != none, because a slot's age reaches tau exactly when nobody is on it (3a forgets
+    the robot, 3b sets the age with the robot). So the reference tests by_s alone; this holds
+    the invariant, on every robot's record of every state of random runs, under every
+    variant."""
+    sc = data.draw(scenarios())
+    sc = dataclasses.replace(sc, variant=data.draw(st.sampled_from(sorted(VARIANTS))))
+    for _, state in data.draw(runs(sc)):
+        for i, r in enumerate(state.robots):
+            tau = sc.robots[i].params.tau
+            for by, age in zip(r.by, r.age, strict=True):
+                assert (by == NONE) == (age == tau), (i, by, age, tau)
+                assert age <= tau

@@ -116,7 +116,8 @@ class Factors(NamedTuple):
 def impatience(u: Update, s: int, box: int, k: int, pair: int) -> tuple[int, int]:
     """Section 3.1 (D7, D8): slow while another robot is on the task within its allowance phi;
     a help slot weighs it by criticality, efficiency and the request's type."""
-    if u.by[s] == NONE or u.age[s] >= u.tau:
+    # slow_s's "age_s < tau" is in "by_s != none" here: 3a forgets a robot at tau (spec 3.1)
+    if u.by[s] == NONE:
         rate, why = u.delta_fast, Impatience.FAST_NOBODY
     elif u.tenure[s] >= u.phi:
         rate, why = u.delta_fast, Impatience.FAST_PAST_ALLOWANCE
