@@ -16,6 +16,7 @@ from reference.model import (
     P_H_SEARCH,
     P_JOINT,
     P_PAIRED,
+    P_SEARCH,
     P_WAIT,
     PREPARED,
     READY,
@@ -30,7 +31,7 @@ from reference.model import (
     slot_task,
     step,
 )
-from reference.scenario import HEAVY, Box, Scenario
+from reference.scenario import HEAVY, Box, Params, Scenario
 
 from .conftest import fixture, make, transitions
 
@@ -74,6 +75,41 @@ def test_an_acceptor_that_is_not_named_releases_and_reports_ready() -> None:
     after, sent = tick(state, (2, Message(REQUEST, 0, 0, HEAVY, 1)))
     assert after.robots[2].behaviour == IDLE
     assert Message(READY, 2) in sent
+
+
+def test_a_searching_helper_declares_whom_it_helps_every_period() -> None:
+    """Section 2, "help-search, period due" (D13): a helper still looking for the box
+    re-broadcasts ``declare(i, j, k)``, naming the requester it helps, not a declaration of
+    its own task."""
+    state, _ = tick(initial(SC), (1, Message(REQUEST, 0, 0, HEAVY, NONE)))
+    state = put(SC, state, 1, help_slot(SC, 0, 0), P_H_SEARCH)
+    declared = []
+    for _ in range(4):
+        state, sent = tick(state)
+        assert state.robots[1].phase == P_H_SEARCH
+        declared += [msg for msg in sent if msg.kind == DECLARE and msg.sender == 1]
+    assert declared == [Message(DECLARE, 1, 0, 0)] * 2  # broadcast_period = 2
+
+
+def test_requests_repeat_every_request_period_declarations_every_broadcast_period() -> None:
+    """Section 2 and D13: a requester in wait re-broadcasts its request every request_period
+    ticks, a robot searching for its own box its declaration every broadcast_period ticks;
+    here 3 and 2, over twelve ticks in which nothing is delivered."""
+    sc = make(
+        strengths=(2, 2),
+        boxes=(Box("b0", 3, 6), Box("b1", 2, 6, search=(13, 13))),
+        params=Params(broadcast_period=2, request_period=3),
+    )
+    state = put(sc, put(sc, initial(sc), 0, 0, P_WAIT), 1, 1, P_SEARCH)
+    sent_in: dict[int, list[int]] = {REQUEST: [], DECLARE: []}
+    for t in range(1, 13):
+        state = step(sc, state._replace(channel=()), Choice())
+        assert (state.robots[0].phase, state.robots[1].phase) == (P_WAIT, P_SEARCH)
+        for c in state.channel:
+            if c.msg.kind in sent_in:
+                sent_in[c.msg.kind].append(t)
+    assert sent_in[REQUEST] == [3, 6, 9, 12]
+    assert sent_in[DECLARE] == [2, 4, 6, 8, 10, 12]
 
 
 def test_preparation_is_answered_with_start_and_again_when_start_is_lost() -> None:

@@ -1,4 +1,5 @@
-"""The model's rules in force and its table of hearing (spec/model.md sections 1 and 3).
+"""The model's rules in force, its normalised records and its table of hearing (spec/model.md
+sections 1, 2.3 and 3).
 
 A mutant is the model with one rule switched off (spec/checking.md section 4): these tests
 require that each is exactly that, so that a mutant test breaks the rule it names and no
@@ -10,8 +11,24 @@ from __future__ import annotations
 
 import dataclasses
 
-from reference.model import MESSAGE_KINDS, MODEL, MUTANTS, Rules, rules_of
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from model_check.strategies import runs, scenarios
+from reference.model import (
+    IDLE,
+    MESSAGE_KINDS,
+    MODEL,
+    MUTANTS,
+    NONE,
+    REQUESTER_PHASES,
+    SEARCH_PHASES,
+    VARIANTS,
+    Rules,
+    rules_of,
+)
 from reference.model.robot import HEARING
+from reference.scenario import HEAVY
 
 from .conftest import make
 
@@ -46,3 +63,22 @@ def test_every_mutant_switches_off_exactly_one_rule() -> None:
 def test_hearing_has_one_handler_per_message_kind_in_kind_order() -> None:
     """Section 3, step 3b: ``HEARING[kind]`` is what hearing a message of that kind does."""
     assert [h.__name__ for h in HEARING] == [f"hear_{kind}" for kind in MESSAGE_KINDS]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.data())
+def test_every_record_is_normalised(data: st.DataObject) -> None:
+    """spec/model.md section 2.3, "Normalisation": at the end of every update, a field that
+    carries no information has its fixed value (elapsed 0 outside the search phases,
+    active_age and send_age 0 when idle, partner_age tau without a partner, rtype heavy
+    outside the requester phases), so that states alike are equal; on every robot of every
+    state of random runs, under every variant."""
+    sc = data.draw(scenarios())
+    sc = dataclasses.replace(sc, variant=data.draw(st.sampled_from(sorted(VARIANTS))))
+    for _, state in data.draw(runs(sc, max_ticks=40)):
+        for i, r in enumerate(state.robots):
+            tau = sc.robots[i].params.tau
+            assert r.phase in SEARCH_PHASES or r.elapsed == 0, (i, r)
+            assert r.behaviour != IDLE or (r.active_age, r.send_age) == (0, 0), (i, r)
+            assert r.partner != NONE or r.partner_age == tau, (i, r)
+            assert r.phase in REQUESTER_PHASES or r.rtype == HEAVY, (i, r)

@@ -20,6 +20,7 @@ from reference.model import (
     IDLE,
     NONE,
     P_PUSH,
+    P_SEARCH,
     P_WAIT,
     REQUEST,
     VARIANTS,
@@ -37,8 +38,10 @@ from reference.model import (
     State,
     help_slot,
     initial,
+    slot_task,
     step,
 )
+from reference.model.robot import activation_key
 from reference.scenario import FAULT, HEAVY, Box, Fault, Params, Scenario
 
 from .conftest import make
@@ -194,6 +197,20 @@ def test_priority_based_suppression() -> None:
     assert f[help_slot(sc, 2, 0)].motivation == 0
 
 
+def test_a_search_that_ends_as_its_robot_preempts_ends_nothing() -> None:
+    """spec/model.md 3f and handshake.md section 2 ("any active phase"): r0 searches for b0
+    when push(b1), of higher priority, reaches theta in the tick its search ends. r0 takes b1
+    and starts searching for it: the search that ended was for b0 (3f moves on only a robot
+    that did not activate)."""
+    sc = make(strengths=(2, 2), boxes=(Box("b0", 2, 6, search=(1, 3)), Box("b1", 2, 4, priority=1)))
+    r = initial(sc).robots[0]
+    searching = r._replace(behaviour=0, phase=P_SEARCH, elapsed=1, m=(6, 6))
+    state = initial(sc)._replace(robots=(searching, *initial(sc).robots[1:]))
+    after = step(sc, state, Choice(found=(0,)))
+    assert (after.robots[0].behaviour, after.robots[0].phase) == (1, P_SEARCH)
+    assert after.robots[0].elapsed == 0
+
+
 def test_acquiescence_gives_up_after_lambda() -> None:
     """Section 3.6 (D10): r0 waits for help that never comes (r1 crashed at tick 1); it
     activated push(b0) at tick 3, so at tick 3 + lambda + 1 = 14 active_age > lambda = 10."""
@@ -278,6 +295,25 @@ def test_tie_break_rotates_boxes_by_robot_index() -> None:
     for i, r in enumerate(state.robots):
         assert r.m[i] == 6
         assert sum(r.m) == 6
+
+
+@given(scenarios(max_boxes=3))
+@settings(max_examples=60, deadline=None)
+def test_tie_break_puts_higher_priority_first_then_help_before_own_tasks(sc: Scenario) -> None:
+    """Section 4 (D3): of two slots at theta in one tick, a robot takes the one whose box has
+    the higher priority and, at equal priority, a help slot before a push slot, whatever the
+    boxes and the robot's index."""
+    slots = range(sc.m + sc.m * sc.n)
+    for i in range(sc.n):
+        for a in slots:
+            for b in slots:
+                (box_a, k_a), (box_b, k_b) = slot_task(sc, a), slot_task(sc, b)
+                pa, pb = sc.boxes[box_a].priority, sc.boxes[box_b].priority
+                earlier = activation_key(sc, i, a) < activation_key(sc, i, b)
+                if pa != pb:
+                    assert earlier == (pa > pb)
+                elif k_a != NONE and k_b == NONE:
+                    assert earlier
 
 
 def test_help_request_boosts_for_exactly_help_interval_ticks() -> None:

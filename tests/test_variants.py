@@ -188,8 +188,9 @@ def test_replace_sends_no_help_message(sc: Scenario, picks: list[int]) -> None:
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_replace_resets_once_per_teammate_and_task(sc: Scenario, picks: list[int]) -> None:
     """spec/variants.md section 2 item 4 (D36): under replace a robot's reset of a push slot
-    fires only in a tick in which a teammate is heard on it for the first time, so at most
-    once per teammate, and never for a reason of the model's (a new episode)."""
+    fires exactly in the ticks in which a teammate is heard on it for the first time (unless
+    the slot is the active one), so at most once per teammate, and never for a reason of the
+    model's (a new episode). ``heard`` is a 0/1 flag per pair, set once (model.md section 2.2)."""
     sc = dataclasses.replace(sc, variant="replace")
     state, fired = initial(sc), dict.fromkeys(range(sc.n), 0)
     for t in range(60):
@@ -198,14 +199,19 @@ def test_replace_resets_once_per_teammate_and_task(sc: Scenario, picks: list[int
         options = choices(sc, state)
         record: list = []
         after = step(sc, state, options[picks[t % len(picks)] % len(options)], record)
+        for was, now in zip(state.robots, after.robots, strict=True):
+            assert set(now.heard) <= {0, 1}
+            assert all(b >= a for a, b in zip(was.heard, now.heard, strict=True))
         for i, f in record:
-            if f.slot >= sc.m or f.impatience_reset:
+            if f.slot >= sc.m or f.reasons.impatience_reset == ImpatienceReset.ACTIVE:
                 continue
-            assert f.reasons.impatience_reset == ImpatienceReset.FIRST_HEARING
             before, now = state.robots[i].heard, after.robots[i].heard
             pairs = range(f.slot * sc.n, (f.slot + 1) * sc.n)
-            assert any(now[p] > before[p] for p in pairs)
-            fired[i] += 1
+            first = any(now[p] > before[p] for p in pairs)
+            assert (f.impatience_reset == 0) == first
+            if first:
+                assert f.reasons.impatience_reset == ImpatienceReset.FIRST_HEARING
+                fired[i] += 1
         state = after
     assert all(count <= (sc.n - 1) * sc.m for count in fired.values())
 
