@@ -6,6 +6,8 @@ of these rules without any other test noticing (docs/mutation.md)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -18,10 +20,30 @@ from reference.model import (
     initial,
     iter_choices,
     options,
+    search_window,
     slot_task,
 )
+from reference.scenario import Box
 
-from .conftest import fixture, transitions
+from .conftest import fixture, make, transitions
+
+
+def test_a_search_ends_within_its_window_divided_by_speed() -> None:
+    """Section 3 (D22): a robot of speed s searching for a box of window (lo, hi) may find
+    it in its ceil(lo / s)-th tick of searching, must by its ceil(hi / s)-th, never before:
+    (3, 5) is (3, 5) at speed 1, (2, 3) at speed 2 and (1, 2) at speed 3."""
+    sc = make(strengths=(2, 2), boxes=(Box("b0", 2, 4, search=(3, 5)),))
+    for speed, (lo, hi) in ((1, (3, 5)), (2, (2, 3)), (3, (1, 2))):
+        fast = dataclasses.replace(
+            sc, robots=(dataclasses.replace(sc.robots[0], speed=speed), sc.robots[1])
+        )
+        offered = []
+        for e in range(1, 6):
+            r = initial(fast).robots[0]._replace(behaviour=0, phase=P_SEARCH, elapsed=e - 1)
+            state = initial(fast)._replace(robots=(r, initial(fast).robots[1]))
+            offered.append(options(fast, state).found)
+        assert offered == [()] * (lo - 1) + [((0, e >= hi),) for e in range(lo, 6)], speed
+        assert search_window(fast, 0, 0) == (lo, hi)  # whole ticks, as the twin renders them
 
 
 def test_a_second_partial_fault_never_raises_strength() -> None:
