@@ -23,7 +23,7 @@ from reference.model import (
     search_window,
     slot_task,
 )
-from reference.scenario import Box
+from reference.scenario import Box, Fault
 
 from .conftest import fixture, make, transitions
 
@@ -44,6 +44,26 @@ def test_a_search_ends_within_its_window_divided_by_speed() -> None:
             offered.append(options(fast, state).found)
         assert offered == [()] * (lo - 1) + [((0, e >= hi),) for e in range(lo, 6)], speed
         assert search_window(fast, 0, 0) == (lo, hi)  # whole ticks, as the twin renders them
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.data())
+def test_a_fault_is_offered_only_once_and_only_while_its_robot_is_alive(
+    data: st.DataObject,
+) -> None:
+    """Section 5 (D23), "When": each fault happens at most once, and is offered only while
+    its robot is alive: no choice of any state of a random run injects a fault that fired
+    before, or one whose robot has crashed (a crash of robot 0 added to the drawn faults, so
+    that a robot may have two)."""
+    sc = data.draw(scenarios())
+    crash = Fault(0, "crash", 0, (data.draw(st.integers(1, 6)), None), forced=False)
+    sc = dataclasses.replace(sc, faults=(*sc.faults, crash))
+    state = initial(sc)
+    for _, after in [(None, state), *data.draw(runs(sc, max_ticks=40))]:
+        for choice in choices(sc, after):
+            for f in choice.faults:
+                assert not after.fired[f], (f, after.fired)
+                assert after.alive[sc.faults[f].robot], (f, after.alive)
 
 
 def test_a_second_partial_fault_never_raises_strength() -> None:
