@@ -18,6 +18,7 @@ from reference.model import (
     Copy,
     choices,
     initial,
+    is_terminal,
     iter_choices,
     options,
     search_window,
@@ -48,22 +49,33 @@ def test_a_search_ends_within_its_window_divided_by_speed() -> None:
 
 @settings(max_examples=80, deadline=None)
 @given(st.data())
-def test_a_fault_is_offered_only_once_and_only_while_its_robot_is_alive(
+def test_the_faults_offered_are_exactly_those_due(
     data: st.DataObject,
 ) -> None:
     """Section 5 (D23), "When": each fault happens at most once, and is offered only while
-    its robot is alive: no choice of any state of a random run injects a fault that fired
-    before, or one whose robot has crashed (a crash of robot 0 added to the drawn faults, so
-    that a robot may have two)."""
+    its robot is alive: the faults the choices of a state inject are exactly those that have
+    not fired, whose robot is alive and whose window holds the tick being taken (clock + 1,
+    exact for windows by D24), on every state of a random run. Robot 0 gets two more faults,
+    so that a robot may have several and a fault past its window comes before others: a
+    partial fault that may happen only in tick 1, first, and a crash, last."""
     sc = data.draw(scenarios())
+    early = Fault(0, "partial", sc.robots[0].strength - 1, (1, 1), forced=False)
     crash = Fault(0, "crash", 0, (data.draw(st.integers(1, 6)), None), forced=False)
-    sc = dataclasses.replace(sc, faults=(*sc.faults, crash))
+    sc = dataclasses.replace(sc, faults=(early, *sc.faults, crash))
     state = initial(sc)
     for _, after in [(None, state), *data.draw(runs(sc, max_ticks=40))]:
-        for choice in choices(sc, after):
-            for f in choice.faults:
-                assert not after.fired[f], (f, after.fired)
-                assert after.alive[sc.faults[f].robot], (f, after.alive)
+        if is_terminal(after):
+            continue
+        tick = after.clock + 1
+        due = {
+            f
+            for f, fault in enumerate(sc.faults)
+            if not after.fired[f]
+            and after.alive[fault.robot]
+            and fault.window[0] <= tick
+            and (fault.window[1] is None or tick <= fault.window[1])
+        }
+        assert {f for choice in choices(sc, after) for f in choice.faults} == due
 
 
 def test_a_second_partial_fault_never_raises_strength() -> None:
