@@ -6,6 +6,7 @@ Each test names the rule of spec/ it checks. Runs are drawn with the simulator's
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import random
@@ -21,6 +22,7 @@ from reference.model import (
     P_JOINT,
     P_PUSH,
     PUSHING_PHASES,
+    VARIANTS,
     Choice,
     Factors,
     State,
@@ -63,19 +65,26 @@ def test_motivation_is_zero_at_start_and_stays_in_0_theta(sc: Scenario, rng: ran
 
 
 @RUNS
-@given(scenarios(), st.randoms(use_true_random=False))
-def test_every_reset_condition_zeroes_motivation(sc: Scenario, rng: random.Random) -> None:
-    """spec/motivation.md section 3.7: sensory feedback, suppression, impatience reset or
-    acquiescence at 0 make m = 0; otherwise m >= m(t-1) + impatience, up to theta."""
+@given(scenarios(), st.randoms(use_true_random=False), st.sampled_from(sorted(VARIANTS)))
+def test_every_reset_condition_zeroes_motivation(
+    sc: Scenario, rng: random.Random, variant: str
+) -> None:
+    """spec/motivation.md section 3.7: sensory feedback, suppression, impatience reset and
+    acquiescence are each 0 or 1; one at 0 makes m = 0; otherwise m = (m(t-1) + impatience)
+    (1 + help request), up to theta. Under every variant (variants.md: the factors are the
+    model's, their conditions differ)."""
+    sc = dataclasses.replace(sc, variant=variant)
     for _, _, after, record in walk(sc, rng):
         for i, f in record:
             theta = sc.robots[i].params.theta
-            zero = 0 in (
+            binary = (
                 f.sensory_feedback,
                 f.activity_suppression,
                 f.impatience_reset,
                 f.acquiescence,
             )
+            assert set(binary) <= {0, 1}, f
+            zero = 0 in binary
             if zero:
                 assert f.motivation == 0
                 assert after.robots[i].m[f.slot] == 0

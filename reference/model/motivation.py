@@ -211,7 +211,7 @@ def help_request(u: Update, k: int, pair: int) -> tuple[int, int]:
 def acquiescence(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[int, int]:
     """Section 3.6 (D10, D26): the active slot gives up after lambda, and yields after psi to
     a lower id heard on the task (any id under D37; a helper never while the request names
-    it as partner)."""
+    it as partner). ``by != none`` implies ``age < tau`` (section 3.1), so age is not tested."""
     if not active:
         return 1, Acquiescence.INACTIVE
     if u.active_age > u.lam and u.rules.give_up:
@@ -221,7 +221,6 @@ def acquiescence(u: Update, s: int, k: int, pair: int, active: bool) -> tuple[in
         and u.active_age > u.psi
         and u.by[s] != NONE
         and (u.by[s] < u.i or not u.rules.yield_to_lower_id)
-        and u.age[s] < u.tau
         and (k == NONE or u.req_partner[pair] != u.i)
     ):
         return 0, Acquiescence.YIELDS
