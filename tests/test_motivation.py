@@ -247,6 +247,34 @@ def test_acquiescence_yields_to_a_lower_id_after_psi() -> None:
     assert f[0, 0].reasons.acquiescence == Acquiescence.STAYS
 
 
+def test_a_push_slot_yields_whatever_the_requests_say_of_partners() -> None:
+    """Section 3.6 (D10, D26): the exception for a helper named as partner reads the pair of
+    its own help slot; a push slot yields after psi to a lower id whatever any request names.
+    r1 searches b1 with r0 heard on it, and still holds r2's request for b0 naming r1 (its
+    ready lost, say): r1 yields."""
+    sc = make(strengths=(2, 2, 2), boxes=(Box("b0", 2, 4), Box("b1", 2, 4, search=(9, 9))))
+    psi, theta = sc.robots[1].params.psi, sc.robots[1].params.theta
+    state = initial(sc)
+    r0, r1, r2 = state.robots
+    on_b1 = {"behaviour": 1, "phase": P_SEARCH, "m": (0, theta, 0, 0, 0, 0, 0, 0)}
+    r0 = r0._replace(**on_b1, active_age=psi + 1)
+    pair = 0 * sc.n + 2  # r2's request for b0
+    r1 = r1._replace(
+        **on_b1,
+        active_age=psi,
+        by=(NONE, 0, NONE, NONE, NONE, NONE, NONE, NONE),
+        age=(r1.age[0], 0, *r1.age[2:]),
+        tenure=(r1.tenure[0], 0, *r1.tenure[2:]),
+        req_age=tuple(0 if p == pair else a for p, a in enumerate(r1.req_age)),
+        req_partner=tuple(1 if p == pair else q for p, q in enumerate(r1.req_partner)),
+    )
+    record: list[tuple[int, Factors]] = []
+    after = step(sc, state._replace(robots=(r0, r1, r2)), Choice(), record)
+    f = {(i, f.slot): f for i, f in record}
+    assert f[1, 1].reasons.acquiescence == Acquiescence.YIELDS
+    assert after.robots[1].behaviour == IDLE
+
+
 def _waiting(sc: Scenario, state: State, robot: int, box: int) -> State:
     """``state`` with ``robot`` waiting for help with ``box`` for ``age`` ticks."""
     state = _pushing(sc, state, robot, box)
