@@ -21,14 +21,16 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from model_check.bench import ladder_scenario
 from model_check.bfs.check import PythonEngine
 from model_check.counterexample import confirm, load_trace
 from model_check.engine import Bounds, Findings, Status
-from model_check.properties import BY_NAME, CATALOGUE
+from model_check.properties import BY_NAME, CATALOGUE, able
 from model_check.spin.engine import SAFETY, SpinEngine
-from model_check.spin.generate import UNSUPPORTED_MUTANTS, parse_state, render
+from model_check.spin.generate import UNSUPPORTED_MUTANTS, always_able, parse_state, render
 from model_check.spin.run import (
     Build,
     SpinFailed,
@@ -40,6 +42,7 @@ from model_check.spin.run import (
 )
 from model_check.spin.trail import TwinMismatch, follow
 from model_check.standard import SCENARIOS, checked
+from model_check.strategies import runs, scenarios
 from reference.model import MUTANTS, State, initial, successors
 from reference.scenario import Scenario
 from reference.scenario_yaml import load_scenario
@@ -321,6 +324,30 @@ def test_promela_writes_the_twin(tmp_path: Path) -> None:
     assert "#define MUT_NO_HELP 1" in text
     assert "never {" in text
     assert cli("promela", two).stdout == render(load_scenario(two)).text
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_able_throughout_holds_on_every_run(data: st.DataObject) -> None:
+    """spec/spin.md section 2, "Able throughout": where the twin renders ABLE as 1, able
+    holds in every state of every run, under every mutant the twin renders."""
+    sc = dataclasses.replace(data.draw(scenarios()), mutant=data.draw(st.sampled_from(RENDERED)))
+    if always_able(sc):
+        assert all(able(sc, s) for _, s in data.draw(runs(sc)))
+
+
+def test_a_claim_waits_only_where_able_can_change() -> None:
+    """spec/spin.md section 2: with no fault and able at the start, instances accept at once
+    (no wait_ loops) and ABLE is 1; with a fault ABLE is the predicate, and they wait."""
+    calm = render(load_scenario(SCENARIOS / "two-robots-two-heavy-lossy.yaml")).text
+    assert "#define ABLE 1 " in calm
+    assert "wait_" not in calm
+    assert "goto accept_mission" in calm
+    faulty = render(load_scenario(SCENARIOS / "three-robots-partial-fault.yaml")).text
+    assert "#define ABLE (((alive[0] && strength[0] > 0)" in faulty
+    assert "goto wait_mission" in faulty
+    for text in (calm, faulty):  # T0 is entered only for what starts there
+        assert "    :: LIVE(12) || LIVE(13) || LIVE(21) -> goto T0" in text
 
 
 def test_what_the_twin_does_not_render_is_one_line() -> None:

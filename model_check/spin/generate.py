@@ -14,7 +14,7 @@ import importlib.resources
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from model_check.properties import heavy_boxes
+from model_check.properties import able, heavy_boxes
 from reference.errors import InputError
 from reference.model import (
     MUTANTS,
@@ -25,6 +25,7 @@ from reference.model import (
     RobotState,
     State,
     clock_cap,
+    initial,
     search_window,
 )
 from reference.scenario import Scenario
@@ -338,7 +339,9 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
             f" && SBOX({of(x, 'beh1')} - 1) == {j})"
         )
 
-    start.append("    :: LIVE(10) && !ALL_REMAINING_ZERO -> goto wait_mission")
+    # Where able holds throughout, an instance has nothing to wait for: it accepts at once.
+    enter = "accept" if always_able(scenario) else "wait"
+    start.append(f"    :: LIVE(10) && !ALL_REMAINING_ZERO -> goto {enter}_mission")
     loops.append(("mission", "!ALL_REMAINING_ZERO", "mission-completes", 0))
     for x, j in enumerate(heavy):
         pairs = []
@@ -354,7 +357,7 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
                     f" && {of(h, 'beh1')} == HELP_SLOT({j}, {k}) + 1)"
                 )
         goal = f"({' || '.join(pairs) or '0'} || remaining[{j}] == 0)"
-        start.append(f"    :: LIVE(11) && !{goal} -> goto wait_shared_{x}")
+        start.append(f"    :: LIVE(11) && !{goal} -> goto {enter}_shared_{x}")
         loops.append((f"shared_{x}", f"!{goal}", "every-heavy-box-eventually-shared", x))
     for r in range(n):
         for j in range(m):
@@ -367,7 +370,7 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
                 f"(({of(r, 'beh1')} == {j + 1} && {of(r, 'partner1')} != 0) || remaining[{j}] == 0)"
             )
             waits.append(
-                f"    :: LIVE(12) && !mid && {trigger} && !{goal} -> goto wait_request_{x}"
+                f"    :: LIVE(12) && !mid && {trigger} && !{goal} -> goto {enter}_request_{x}"
             )
             loops.append((f"request_{x}", f"!{goal}", "every-request-eventually-answered", x))
     waits.append(f"    :: LIVE({ABLE_RUNS}) && !mid && ABLE -> goto accept_able")
@@ -391,7 +394,9 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
         "    od;",
         "    if",
         *start,
-        "    :: true -> goto T0",
+        # T0 is only a way into the loops below: a run that asks for none of them (only
+        # eventually instances) leaves it out of the product.
+        f"    :: LIVE(12) || LIVE(13) || LIVE({ABLE_RUNS}) -> goto T0",
         "    fi;",
         "T0:",
         "    do",
@@ -405,14 +410,15 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
         # Waits while the goal fails (the stem may leave able and come back: a crash can
         # remove the weak member of a pair); accepts once able holds too, and then needs
         # both, so that an accepting cycle lies where able holds.
-        body += [
-            f"wait_{name}:",
-            "    do",
-            f"    :: mid || {condition}",
-            f"    :: !mid && {condition} && ABLE -> goto accept_{name}",
-            "    od;",
-            f"accept_{name}:",
-        ]
+        if enter == "wait":
+            body += [
+                f"wait_{name}:",
+                "    do",
+                f"    :: mid || {condition}",
+                f"    :: !mid && {condition} && ABLE -> goto accept_{name}",
+                "    od;",
+            ]
+        body.append(f"accept_{name}:")
         accepting[len(body)] = (prop, instance)
         body.append(f"    do :: mid || ({condition} && ABLE) od;")
     body += ["accept_able:", "    do :: mid || ABLE od;"]
@@ -425,8 +431,18 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     return "\n".join(body) + "\n", accepting
 
 
+def always_able(scenario: Scenario) -> bool:
+    """``able`` holds in every reachable state (spec/spin.md section 2, "Able throughout"):
+    with no fault, alive and strength never change, remaining only shrinks, and ``able`` is
+    then monotone, so it keeps the value of the initial state, here true."""
+    return not scenario.faults and able(scenario, initial(scenario))
+
+
 def _able(scenario: Scenario) -> str:
-    """``ABLE``: model_check.properties.able over the twin's globals (spec/properties.md 1)."""
+    """``ABLE``: model_check.properties.able over the twin's globals (spec/properties.md 1),
+    or 1 where it holds throughout."""
+    if always_able(scenario):
+        return "#define ABLE 1   /* no fault, and able in the initial state: able throughout */"
     n = scenario.n
     usable = [f"(alive[{i}] && strength[{i}] > 0)" for i in range(n)]
     count = "(" + " + ".join(usable) + ")"
