@@ -407,10 +407,10 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
     accepting: dict[int, tuple[str, int]] = {}
     body = list(head)
     for name, condition, prop, instance in loops:
-        # Waits while the goal fails (the stem may leave able and come back: a crash can
-        # remove the weak member of a pair); accepts once able holds too, and then needs
-        # both, so that an accepting cycle lies where able holds.
         if enter == "wait":
+            # Waits while the goal fails (the stem may leave able and come back: a crash can
+            # remove the weak member of a pair); accepts once able holds too, and then needs
+            # both, so that an accepting cycle lies where able holds.
             body += [
                 f"wait_{name}:",
                 "    do",
@@ -433,8 +433,8 @@ def _claim(scenario: Scenario) -> tuple[str, dict[int, tuple[str, int]]]:
 
 def always_able(scenario: Scenario) -> bool:
     """``able`` holds in every reachable state (spec/spin.md section 2, "Able throughout"):
-    with no fault, alive and strength never change, remaining only shrinks, and ``able`` is
-    then monotone, so it keeps the value of the initial state, here true."""
+    with no fault, alive and strength never change and remaining only shrinks, which can
+    only make ``able`` truer, so once true in the initial state it stays true."""
     return not scenario.faults and able(scenario, initial(scenario))
 
 
